@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp.lunate import generic_cartilage
+from hipocp.generic.cartilage import generic_cartilage
 from hipocp.problem import default_problem
 from hipocp.solve import build_nlp, solve
 

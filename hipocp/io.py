@@ -15,7 +15,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from hipocp.contact import Cartilage
+from hipocp.contact.foundation import Cartilage
 from hipocp.results import Results
 
 
@@ -178,7 +178,7 @@ def read_table(path) -> tuple[list[str], np.ndarray]:
 
 def write_results_sto(res: Results, out_dir, *, prefix: str = "") -> list[Path]:
     """Muscle forces and HCF as OpenSim ``.sto`` tables (open in OpenSim's plotter)."""
-    from hipocp.opensim_files import write_sto
+    from hipocp.opensim.files import write_sto
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

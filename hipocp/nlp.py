@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from hipocp.contact import Cartilage, contact_state
+from hipocp.contact.foundation import Cartilage, contact_state
 from hipocp.model import Model, MuscleSet
 from hipocp.objectives import Context, Term, check_terms
 from hipocp.trial import InstantLoads

@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.tri import Triangulation  # noqa: E402
 
-from hipocp.contact import Cartilage  # noqa: E402
+from hipocp.contact.foundation import Cartilage  # noqa: E402
 from hipocp.results import Results  # noqa: E402
 
 PHASES = {

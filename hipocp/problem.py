@@ -9,7 +9,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from hipocp.contact import Cartilage
+from hipocp.contact.foundation import Cartilage
 from hipocp.model import Model, MuscleSet
 from hipocp.nlp import MODES, SolverOptions
 from hipocp.objectives import Term, builtin_term, check_terms
@@ -79,9 +79,9 @@ class Problem:
 
 def default_problem(*, n_instants: int = 101, mode: str = "coupled") -> Problem:
     """Generic model scaled to the representative walking stance, generic lunate cartilage."""
-    from hipocp.generic_model import generic_model
-    from hipocp.lunate import generic_cartilage
-    from hipocp.walking import representative_stance
+    from hipocp.generic.cartilage import generic_cartilage
+    from hipocp.generic.model import generic_model
+    from hipocp.generic.stance import representative_stance
 
     trial = representative_stance()
     model = generic_model(height_m=trial.height_m, body_mass_kg=trial.body_mass_kg)

@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 from tqdm import tqdm
 
-from hipocp.contact import contact_state
+from hipocp.contact.foundation import contact_state
 from hipocp.equilibrium import equilibrium_residuals
 from hipocp.nlp import InstantNLP, build_instant_nlp, translation_bounds_mm
 from hipocp.problem import Problem
@@ -56,7 +56,7 @@ def solve(
     (N) of instant ``k - 1`` (``None`` at the first instant and after an instant Ipopt did not
     solve) and returns the lower and upper bounds (N, one per element) of instant ``k``'s
     forces, which replace the default ``[0, f_max]``: the hook for bounds that depend on the
-    previous solution (activation dynamics, :mod:`hipocp.hill`).
+    previous solution (activation dynamics, :mod:`hipocp.muscles.hill`).
     """
     nlp = nlp or build_nlp(problem)
     muscles = problem.model.muscle_set

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp import fe_export as fe
+from hipocp.export import loads as fe
 from hipocp.io import read_table, write_summary
 from hipocp.results import Results
 
@@ -92,7 +92,7 @@ def read_results_folder(folder: Path, prefix: str = "") -> tuple[Results, object
             break
     groups = names
     if geometry is None or hip is None:
-        from hipocp.hill import stance_loads
+        from hipocp.muscles.hill import stance_loads
         from hipocp.problem import default_problem
 
         problem = default_problem(n_instants=len(time_s), mode="rigid")

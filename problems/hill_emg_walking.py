@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp import emg, hill
-from hipocp.fe_export import stance_geometry, write_stance_geometry
+from hipocp.export.loads import stance_geometry, write_stance_geometry
 from hipocp.io import write_results, write_summary, write_table
+from hipocp.muscles import emg, hill
 from hipocp.objectives import builtin_term
 from hipocp.plots import save
 from hipocp.problem import Problem, default_problem
@@ -252,8 +252,8 @@ def foot_plates(model_path, kinematics_path, grf_path, *, threshold_n: float = 2
     the mean horizontal distance of its centre of pressure during its stance from each
     calcaneus origin. Returns ``{"r": prefix, "l": prefix, "distances_m": ...}``; raises when
     the assignment is ambiguous."""
-    from hipocp.opensim_files import read_storage
-    from hipocp.osim import body_poses, coordinates_from_storage, read_osim
+    from hipocp.opensim.files import read_storage
+    from hipocp.opensim.kinematics import body_poses, coordinates_from_storage, read_osim
 
     osim = read_osim(model_path)
     kin = read_storage(kinematics_path, require_in_degrees=True)
@@ -313,9 +313,9 @@ def write_external_loads(path: Path, prefix: str, grf_path: Path, *, body: str =
 
 
 def emg_trial(args) -> dict:
-    from hipocp.lunate import generic_cartilage
-    from hipocp.opensim_stance import opensim_stance
-    from hipocp.osim import read_osim
+    from hipocp.generic.cartilage import generic_cartilage
+    from hipocp.opensim.kinematics import read_osim
+    from hipocp.opensim.stance import opensim_stance
 
     data = args.data_dir
     out = args.out or ROOT / "results" / "hill_emg_walking"

@@ -53,7 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp.generic_model import generic_model
+from hipocp.generic.model import generic_model
 from hipocp.model import Model, leg_pose
 from hipocp.trial import Trial, write_trial_csv
 from hipocp.vocab import GRAVITY_M_S2, rot_zxy

@@ -15,10 +15,10 @@ import json
 import sys
 from pathlib import Path
 
-from hipocp.cluster import add_cluster_arguments, cluster_options, dask_client
-from hipocp.distributions import ContactDistributions, Fixed
-from hipocp.montecarlo import monte_carlo
-from hipocp.study import study_problem
+from hipocp.studies.cluster import add_cluster_arguments, cluster_options, dask_client
+from hipocp.studies.distributions import ContactDistributions, Fixed
+from hipocp.studies.engine import study_problem
+from hipocp.studies.montecarlo import monte_carlo
 
 ROOT = Path(__file__).resolve().parents[1]
 GEOMETRY = ("head_radius_m", "inclination_deg", "anteversion_deg", "coverage_deg")
@@ -49,7 +49,7 @@ def main(argv=None) -> dict:
     if args.material_only:
         from dataclasses import replace
 
-        from hipocp.lunate import DEFAULT_ANGLES
+        from hipocp.generic.cartilage import DEFAULT_ANGLES
 
         fixed = {
             "head_radius_m": problem.cartilage.head_radius_m,

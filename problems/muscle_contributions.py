@@ -16,17 +16,17 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp.contributions import (
+from hipocp.io import write_summary, write_table
+from hipocp.objectives import builtin_term
+from hipocp.solve import solve
+from hipocp.studies.contributions import (
     CONTRIBUTION_HEADER,
     contribution_rows,
     flag_summary,
     muscle_contributions,
 )
-from hipocp.io import write_summary, write_table
-from hipocp.objectives import builtin_term
-from hipocp.solve import solve
-from hipocp.study import study_problem, write_rows
-from hipocp.study_plots import plot_contributions, save
+from hipocp.studies.engine import study_problem, write_rows
+from hipocp.studies.plots import plot_contributions, save
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -20,10 +20,10 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a script: make ``problems`` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from hipocp.generic.cartilage import generic_cartilage
 from hipocp.io import write_results, write_results_sto, write_summary
-from hipocp.lunate import generic_cartilage
 from hipocp.objectives import builtin_term
-from hipocp.opensim_stance import opensim_stance
+from hipocp.opensim.stance import opensim_stance
 from hipocp.plots import plot_hcf, save
 from hipocp.problem import Problem
 from hipocp.solve import solve
@@ -88,7 +88,7 @@ def build_problem(args) -> tuple[Problem, object]:
     cartilage = None
     if args.mode != "rigid":
         if args.cartilage:
-            from hipocp.cartilage_io import cartilage_from_file
+            from hipocp.contact.surfaces import cartilage_from_file
 
             cartilage = cartilage_from_file(args.cartilage)
         else:

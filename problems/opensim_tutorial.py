@@ -19,15 +19,15 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from hipocp.generic.cartilage import generic_cartilage
 from hipocp.io import write_results, write_summary
-from hipocp.lunate import generic_cartilage
 from hipocp.objectives import builtin_term
-from hipocp.opensim_stance import opensim_stance
+from hipocp.opensim.stance import opensim_stance
 from hipocp.plots import save
 from hipocp.problem import Problem
 from hipocp.results import compare
 from hipocp.solve import solve
-from hipocp.validation import reaction_agreement, read_reference_reaction
+from hipocp.studies.validation import reaction_agreement, read_reference_reaction
 
 ROOT = Path(__file__).resolve().parents[1]
 TRIAL = "opensim-gait2392"

@@ -12,10 +12,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from hipocp.cluster import add_cluster_arguments, cluster_options, dask_client
-from hipocp.recruitment import CRITERIA, recruitment_study
-from hipocp.study import ResultStore, problem_fingerprint, study_problem, write_rows
-from hipocp.study_plots import plot_overlaid, save
+from hipocp.studies.cluster import add_cluster_arguments, cluster_options, dask_client
+from hipocp.studies.engine import ResultStore, problem_fingerprint, study_problem, write_rows
+from hipocp.studies.plots import plot_overlaid, save
+from hipocp.studies.recruitment import CRITERIA, recruitment_study
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,11 +16,11 @@ import json
 import sys
 from pathlib import Path
 
-from hipocp.cluster import add_cluster_arguments, cluster_options, dask_client
 from hipocp.io import write_summary
-from hipocp.sensitivity import sensitivity_study
-from hipocp.study import ResultStore, problem_fingerprint, study_problem, write_rows
-from hipocp.study_plots import plot_overlaid, save
+from hipocp.studies.cluster import add_cluster_arguments, cluster_options, dask_client
+from hipocp.studies.engine import ResultStore, problem_fingerprint, study_problem, write_rows
+from hipocp.studies.plots import plot_overlaid, save
+from hipocp.studies.sensitivity import sensitivity_study
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,6 +1,6 @@
 """The representative walking stance solved with the TLEM 2.0 hip muscles.
 
-Builds the TLEM 2.0 model (:func:`hipocp.tlem.tlem2_model`, tables read from ``--tlem-dir``)
+Builds the TLEM 2.0 model (:func:`hipocp.tlem.model.tlem2_model`, tables read from ``--tlem-dir``)
 scaled to the representative stance subject, with the generic lunate cartilage, solves the
 stance coupled and uncoupled, and writes tables, ``summary.json``, figures and the pressure
 series as ``problems/walking_default.py`` does::
@@ -30,7 +30,7 @@ from hipocp.nlp import MODES
 from hipocp.plots import plot_hcf, plot_muscle_forces, save
 from hipocp.problem import Problem, default_problem
 from hipocp.solve import solve
-from hipocp.tlem import tlem2_model
+from hipocp.tlem.model import tlem2_model
 from problems.walking_default import SUMMARY_KEYS, write_outputs
 
 

@@ -18,9 +18,9 @@ from pathlib import Path
 
 from hipocp.io import write_summary
 from hipocp.solve import solve
-from hipocp.study import study_problem
-from hipocp.study_plots import plot_validation, save
-from hipocp.validation import FRAMES, read_measured_hcf, validate_hcf
+from hipocp.studies.engine import study_problem
+from hipocp.studies.plots import plot_validation, save
+from hipocp.studies.validation import FRAMES, read_measured_hcf, validate_hcf
 
 ROOT = Path(__file__).resolve().parents[1]
 

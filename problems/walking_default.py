@@ -99,7 +99,7 @@ def main(argv=None) -> dict:
     args = parse_args(argv)
     problem = default_problem(n_instants=args.instants)
     if args.cartilage is not None:
-        from hipocp.cartilage_io import cartilage_from_file
+        from hipocp.contact.surfaces import cartilage_from_file
 
         problem = problem.with_cartilage(
             cartilage_from_file(args.cartilage, head_path=args.femoral_cartilage)

@@ -7,11 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hipocp.generic_model import generic_model
+from hipocp.generic.model import generic_model
+from hipocp.generic.stance import representative_stance
 from hipocp.model import Model, MuscleElement, PathPoint
 from hipocp.problem import Problem
 from hipocp.trial import read_trial_csv, write_trial_csv
-from hipocp.walking import representative_stance
 
 
 @pytest.mark.parametrize("pcsa", [0.0, -1e-4, float("nan")])

@@ -13,7 +13,8 @@ import meshio
 import numpy as np
 import pytest
 
-from hipocp.cartilage_io import (
+from hipocp.contact.foundation import SurfaceMesh, validate_against_head
+from hipocp.contact.surfaces import (
     LPS_TO_PELVIS,
     articular_surface,
     cartilage_from_file,
@@ -26,7 +27,6 @@ from hipocp.cartilage_io import (
     split_layer,
     validate_surface,
 )
-from hipocp.contact import SurfaceMesh, validate_against_head
 
 CENTRE_MM = np.array([-86.0, 24.0, -583.0])
 R_IN_MM, R_OUT_MM = 28.0, 29.5

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hipocp.contact import Cartilage, contact_state, penetration, pressure_law
-from hipocp.lunate import lunate_surface
+from hipocp.contact.foundation import Cartilage, contact_state, penetration, pressure_law
+from hipocp.generic.cartilage import lunate_surface
 from hipocp.nlp import SolverOptions, contact_only_solver
 
 R_HEAD, H = 0.025, 0.004

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hipocp.contributions import Contributions, muscle_contributions
 from hipocp.problem import default_problem
 from hipocp.solve import solve
+from hipocp.studies.contributions import Contributions, muscle_contributions
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,7 @@ def test_contributions_sum_to_the_hcf_at_every_instant(problem, mode, frame):
 
 def test_moment_contributions_balance_the_external_moments(problem):
     """The muscles' moments about the head centre plus those of the external loads vanish."""
-    from hipocp.contributions import stance_instant_loads
+    from hipocp.studies.contributions import stance_instant_loads
 
     res = solve(problem, progress=False)
     con = muscle_contributions(problem, res)

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from hipocp.contact import contact_state
+from hipocp.contact.foundation import contact_state
 from hipocp.equilibrium import equilibrium_residuals
 from hipocp.problem import default_problem
 from hipocp.results import compare
@@ -157,7 +157,7 @@ def test_custom_objective_script_shifts_load_off_the_hamstrings():
 def test_log_law_solves_the_default_and_bounds_the_penetration(problem):
     from dataclasses import replace
 
-    from hipocp.contact import penetration
+    from hipocp.contact.foundation import penetration
 
     log_cartilage = replace(problem.cartilage, law="log")
     res = solve(problem.with_instants(14).with_cartilage(log_cartilage), progress=False)

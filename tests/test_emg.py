@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hipocp import emg, hill
-from hipocp.opensim_files import write_sto
+from hipocp.muscles import emg, hill
+from hipocp.opensim.files import write_sto
 
 RATE = 1000.0
 
@@ -154,7 +154,7 @@ def test_shared_emg_trial_channels(shared_data):
     assert rec.rate_hz == pytest.approx(1000.0)
     out = emg.process_emg(rec, channels=["GluMed_r", "RF_r", "HamM_r", "HamL_r"])
     assert np.all(out.excitation.max(axis=0) == pytest.approx(1.0))
-    from hipocp.osim import read_osim
+    from hipocp.opensim.kinematics import read_osim
 
     osim = read_osim(folder / "ScaledModel.osim")
     names = osim.muscles_crossing("hip_r")

@@ -7,13 +7,13 @@ import meshio
 import numpy as np
 import pytest
 
-from hipocp import fe_export as fe
+from hipocp.export import loads as fe
 from hipocp.vocab import rot_zxy
 
 
 @pytest.fixture(scope="module")
 def rigid_default():
-    from hipocp.hill import stance_loads
+    from hipocp.muscles.hill import stance_loads
     from hipocp.problem import default_problem
     from hipocp.solve import solve
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hipocp.generic_model import REFERENCE_HEIGHT_M, REFERENCE_MASS_KG, generic_model
+from hipocp.generic.model import REFERENCE_HEIGHT_M, REFERENCE_MASS_KG, generic_model
 from hipocp.model import crossing_points, hip_moment_arms, leg_pose
 
 FLEX, ADD, ROT = 0, 1, 2

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from hipocp import hill
-from hipocp.hill import CARDIFF, THELEN2003
+from hipocp.muscles import hill
+from hipocp.muscles.hill import CARDIFF, THELEN2003
 
 SETS = [CARDIFF, THELEN2003]
 
@@ -174,7 +174,7 @@ def _default_hill(n=31, tendon="rigid"):
 
 
 def test_generic_parameters_are_optimal_at_the_reference_pose():
-    from hipocp.generic_model import generic_model
+    from hipocp.generic.model import generic_model
     from hipocp.model import leg_pose
 
     model = generic_model()
@@ -195,7 +195,7 @@ def test_generic_parameters_are_optimal_at_the_reference_pose():
 
 
 def test_generic_fibre_ratio_within_the_spread_of_gait2392(shared_data):
-    from hipocp.osim import read_osim
+    from hipocp.opensim.kinematics import read_osim
 
     path = shared_data / "opensim-gait2392" / "gait2392_thelen2003muscle.osim"
     if not path.exists():

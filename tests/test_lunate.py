@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from hipocp.contact import Cartilage, SurfaceMesh, validate_against_head
-from hipocp.lunate import (
+from hipocp.contact.foundation import Cartilage, SurfaceMesh, validate_against_head
+from hipocp.generic.cartilage import (
     DEFAULT_ANGLES,
     acetabular_frame,
     articular_area_mm2,
@@ -204,7 +204,7 @@ def test_generic_cartilage():
 
 
 def test_contact_under_superior_load_is_on_the_dome():
-    from hipocp.contact import contact_state
+    from hipocp.contact.foundation import contact_state
 
     cart = generic_cartilage()
     # the head pushed superiorly and a little medially into the dome, past the clearance

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from hipocp.opensim_files import (
+from hipocp.opensim.files import (
     external_force_columns,
     read_external_loads,
     read_storage,

@@ -12,13 +12,13 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from hipocp.lunate import generic_cartilage
+from hipocp.generic.cartilage import generic_cartilage
 from hipocp.objectives import builtin_term
-from hipocp.opensim_stance import detect_stance, opensim_stance
+from hipocp.opensim.stance import detect_stance, opensim_stance
 from hipocp.problem import Problem
 from hipocp.results import compare
 from hipocp.solve import solve
-from hipocp.validation import reaction_agreement, read_reference_reaction
+from hipocp.studies.validation import reaction_agreement, read_reference_reaction
 
 TRIAL = "opensim-gait2392"
 
@@ -165,7 +165,7 @@ def test_opensim_trial_script_writes_outputs(shared_data, tmp_path):
     assert summary["instants_solved"] == 11
     for name in ("rigid_hcf.csv", "rigid_muscle_forces.sto", "rigid_hcf.sto", "summary.json"):
         assert (tmp_path / "out" / name).is_file()
-    from hipocp.opensim_files import read_storage
+    from hipocp.opensim.files import read_storage
 
     sto = read_storage(tmp_path / "out" / "rigid_hcf.sto")
     assert sto.n_rows == 11 and "hcf_femur_y_n" in sto.columns

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
-from hipocp.opensim_files import external_force_columns, read_external_loads, read_storage
-from hipocp.osim import (
+from hipocp.opensim.files import external_force_columns, read_external_loads, read_storage
+from hipocp.opensim.kinematics import (
     FUNCTION_TYPES,
     JOINT_TYPES,
     ConditionalPathPoint,

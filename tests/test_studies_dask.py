@@ -13,14 +13,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hipocp.cluster import ClusterOptions, SchedulerUnreachable, dask_client
-from hipocp.distributions import ContactDistributions, Fixed, TruncatedNormal, Uniform
-from hipocp.montecarlo import monte_carlo
 from hipocp.objectives import Term
 from hipocp.problem import default_problem
-from hipocp.sensitivity import CartilageVariant, sensitivity_study
 from hipocp.solve import build_nlp, solve
-from hipocp.study import ResultStore, run_study
+from hipocp.studies.cluster import ClusterOptions, SchedulerUnreachable, dask_client
+from hipocp.studies.distributions import ContactDistributions, Fixed, TruncatedNormal, Uniform
+from hipocp.studies.engine import ResultStore, run_study
+from hipocp.studies.montecarlo import monte_carlo
+from hipocp.studies.sensitivity import CartilageVariant, sensitivity_study
 
 # A LocalCluster that is torn down while a worker restarts, or whose killed worker's comms
 # close under it, may leave sockets for the garbage collector; those ResourceWarnings come from

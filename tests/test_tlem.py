@@ -15,12 +15,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hipocp.lunate import generic_cartilage
+from hipocp.generic.cartilage import generic_cartilage
+from hipocp.generic.stance import representative_stance
 from hipocp.model import crossing_points, hip_moment_arms, leg_pose
 from hipocp.problem import Problem
 from hipocp.solve import solve
-from hipocp.tlem import DONOR_HEIGHT_M, DONOR_MASS_KG, TABLE_FILES, tlem2_frames, tlem2_model
-from hipocp.walking import representative_stance
+from hipocp.tlem.model import DONOR_HEIGHT_M, DONOR_MASS_KG, TABLE_FILES, tlem2_frames, tlem2_model
 
 FLEX, ADD, ROT = 0, 1, 2
 

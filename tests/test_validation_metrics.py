@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hipocp.opensim_files import write_sto
-from hipocp.validation import MeasuredHCF, hcf_errors, read_measured_hcf
+from hipocp.opensim.files import write_sto
+from hipocp.studies.validation import MeasuredHCF, hcf_errors, read_measured_hcf
 
 PCT = np.linspace(0.0, 100.0, 11)
 
@@ -151,7 +151,7 @@ def test_stance_window_crops_and_rescales(tmp_path):
 
 def test_opensim_joint_reaction_reads_as_a_measured_series(shared_data):
     """A real .sto (OpenSim's hip reaction on the femur, N, femur frame) over one stance."""
-    from hipocp.opensim_files import read_storage
+    from hipocp.opensim.files import read_storage
 
     path = (
         shared_data / "opensim-gait2392" / "reference" / "subject01_JointReaction_ReactionLoads.sto"

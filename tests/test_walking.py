@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hipocp.generic_model import generic_model
+from hipocp.generic.model import generic_model
+from hipocp.generic.stance import REPRESENTATIVE_STANCE_CSV, representative_stance
 from hipocp.model import leg_pose
 from hipocp.trial import COLUMNS, read_trial_csv
 from hipocp.vocab import body_weight_n, rot_zxy
-from hipocp.walking import REPRESENTATIVE_STANCE_CSV, representative_stance
 
 ROOT = Path(__file__).resolve().parents[1]
 CSV = ROOT / "hipocp" / "data" / REPRESENTATIVE_STANCE_CSV

@@ -3,7 +3,7 @@
 Constant, LinearFunction, PolynomialFunction, PiecewiseLinearFunction, SimmSpline,
 NaturalCubicSpline and MultiplierFunction, as frozen callables ``f(x) -> float``. Each has an
 ``is_constant`` property. :data:`FUNCTION_TYPES` lists the OpenSim class names supported.
-Re-exported by :mod:`hipocp.osim`.
+Re-exported by :mod:`hipocp.opensim.kinematics`.
 """
 
 from __future__ import annotations

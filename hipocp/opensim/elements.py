@@ -1,4 +1,4 @@
-"""Reading the elements of an ``.osim`` file, one at a time (used by :mod:`hipocp.osim_parse`).
+"""Reading the elements of an ``.osim`` file, one at a time (used by :mod:`hipocp.opensim.parse`).
 
 :class:`_Reader` holds the parsing state (the file, for messages, and the bodies, frames and
 coordinates seen so far) and reads numbers, functions, frames, bodies' mass properties, wrap
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp.osim_functions import (
+from hipocp.opensim.functions import (
     FUNCTION_TYPES,
     Constant,
     LinearFunction,
@@ -26,7 +26,7 @@ from hipocp.osim_functions import (
     PolynomialFunction,
     SimmSpline,
 )
-from hipocp.osim_model import (
+from hipocp.opensim.model import (
     Body,
     ConditionalPathPoint,
     Coordinate,

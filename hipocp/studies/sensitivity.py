@@ -18,10 +18,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from hipocp.contact import Cartilage
+from hipocp.contact.foundation import Cartilage
 from hipocp.problem import Problem
 from hipocp.results import Results, compare
-from hipocp.study import ResultStore, run_study, solve_cached
+from hipocp.studies.engine import ResultStore, run_study, solve_cached
 
 MODES = ("coupled", "uncoupled")
 
@@ -175,7 +175,7 @@ def sensitivity_study(
     problem : any problem with a cartilage; its mode is replaced by each of ``modes``.
     variants : the first is the reference of the differences (``LI_VARIANTS``: the original).
     client : a :class:`distributed.Client` (``None``: run here, one after the other).
-    store : optional :class:`~hipocp.study.ResultStore`; a rerun skips the runs stored.
+    store : optional :class:`~hipocp.studies.engine.ResultStore`; a rerun skips the runs stored.
     """
     if problem.cartilage is None:
         raise ValueError("the sensitivity study needs a problem with a cartilage model")

@@ -2,10 +2,11 @@
 coverage drawn from stated distributions, one coupled solve per sample on Dask.
 
 Each sample replaces the problem's cartilage by a generic lunate
-(:func:`hipocp.lunate.generic_cartilage`) of the sample's head radius, inclination, anteversion
-and coverage, with the base cartilage's Poisson's ratio, law, clearance and smoothing, and the
-sample's thickness and modulus. As in the sensitivity study, the thickness enters the
-foundation law and the translation bound; the surface is generated on the sphere of radius
+(:func:`hipocp.generic.cartilage.generic_cartilage`) of the sample's head radius, inclination,
+anteversion and coverage, with the base cartilage's Poisson's ratio, law, clearance and
+smoothing, and the sample's thickness and modulus. As in the sensitivity study, the thickness
+enters the foundation law and the translation bound; the surface is generated on the sphere of
+radius
 head radius + the base thickness, so that samples differing only in material share one NLP.
 
 The study folder holds ``plan.json`` (distributions, seed, problem), ``samples/`` with one JSON
@@ -24,11 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp.contact import Cartilage
-from hipocp.distributions import ContactDistributions
+from hipocp.contact.foundation import Cartilage
 from hipocp.io import write_summary, write_table
 from hipocp.problem import Problem
-from hipocp.study import ResultStore, problem_fingerprint, run_study, solve_cached
+from hipocp.studies.distributions import ContactDistributions
+from hipocp.studies.engine import ResultStore, problem_fingerprint, run_study, solve_cached
 
 OUTPUTS = {
     "peak_pressure_mpa": "peak pressure (MPa)",
@@ -41,7 +42,7 @@ PERCENTILES = (5, 25, 50, 75, 95)
 
 @lru_cache(maxsize=8)
 def _surface(head_radius_m, thickness_m, inclination_deg, anteversion_deg, coverage_deg, n_faces):
-    from hipocp.lunate import lunate_surface
+    from hipocp.generic.cartilage import lunate_surface
 
     return lunate_surface(
         head_radius_m=head_radius_m,
@@ -155,7 +156,8 @@ def monte_carlo(
     ----------
     problem : the base problem (its trial, model, objective, options and cartilage material).
     out_dir : study folder (see the module docstring); created if needed.
-    distributions : :class:`~hipocp.distributions.ContactDistributions` (defaults stated there).
+    distributions : :class:`~hipocp.studies.distributions.ContactDistributions` (defaults
+        stated there).
     seed : sample ``i`` is drawn from the stream ``(seed, i)``; more samples extend a study.
     n_faces : target face count of every generated surface.
     client : a :class:`distributed.Client` (``None``: run here, one after the other).
@@ -242,9 +244,9 @@ def _write_tables(out: Path, rows: list[dict], status: str) -> list[Path]:
                 [[name] + [v[s] for s in stats] for name, v in pct.items()],
             )
         )
-        from hipocp.study_plots import plot_monte_carlo, save
+        from hipocp.studies.plots import plot_monte_carlo, save
 
-        save(plot_monte_carlo(rows), out / "monte_carlo.png")
+        save(plot_monte_carlo(rows, OUTPUTS), out / "monte_carlo.png")
         files.append(out / "monte_carlo.png")
     return files
 

@@ -17,7 +17,7 @@ import numpy as np
 from hipocp.objectives import builtin_term
 from hipocp.problem import Problem
 from hipocp.results import Results, compare
-from hipocp.study import ResultStore, run_study, solve_cached
+from hipocp.studies.engine import ResultStore, run_study, solve_cached
 
 CRITERIA = ("stress_squared", "activation_squared", "activation_cubed", "min_max")
 
@@ -90,7 +90,7 @@ def recruitment_study(
     criteria : names of built-in terms (:data:`hipocp.objectives.BUILTIN_TERMS`); the first
         is the reference of the differences.
     client : a :class:`distributed.Client` (``None``: run here, one after the other).
-    store : optional :class:`~hipocp.study.ResultStore`; a rerun skips the runs stored.
+    store : optional :class:`~hipocp.studies.engine.ResultStore`; a rerun skips the runs stored.
     """
     for c in criteria:
         builtin_term(c)  # unknown names fail here, before any run

@@ -1,6 +1,6 @@
 """Hip-crossing muscles of a generic adult right hip, authored from descriptive anatomy.
 
-Reference subject: the 1.75 m, 75 kg adult of :mod:`hipocp.generic_model`; scale with
+Reference subject: the 1.75 m, 75 kg adult of :mod:`hipocp.generic.model`; scale with
 ``Model.scaled``. Thirty-three anatomical muscle parts (the subdivision used by hip models such
 as TLEM 2.0) are represented by 97 straight line elements, each muscle part as a fan of lines
 between its origin area and its insertion area.

@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from hipocp.contact import Cartilage, SurfaceMesh
+from hipocp.contact.foundation import Cartilage, SurfaceMesh
 
 GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp.opensim_files import read_storage
+from hipocp.opensim.files import read_storage
 from hipocp.results import Results
 
 OPENSIM_HIP_ON_FEMUR = "hip_r_on_femur_r_in_femur_r_f"

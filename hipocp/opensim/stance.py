@@ -44,8 +44,8 @@ from scipy.interpolate import CubicSpline
 from scipy.signal import butter, filtfilt
 
 from hipocp.model import MuscleSet
-from hipocp.opensim_files import external_force_columns, read_external_loads, read_storage
-from hipocp.osim import (
+from hipocp.opensim.files import external_force_columns, read_external_loads, read_storage
+from hipocp.opensim.kinematics import (
     OsimModel,
     body_poses,
     check_coordinates,

@@ -216,7 +216,7 @@ def study_problem(trial_csv=None, *, n_instants: int = 14) -> Problem:
     problem = default_problem(n_instants=n_instants)
     if trial_csv is None:
         return problem
-    from hipocp.generic_model import generic_model
+    from hipocp.generic.model import generic_model
     from hipocp.trial import read_trial_csv
 
     trial = read_trial_csv(trial_csv)

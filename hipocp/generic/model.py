@@ -7,7 +7,7 @@ and Motor Control of Human Movement*, 4th ed. (2009), Table 4.1 (after Dempster 
 0.245 H (greater trochanter to femoral condyles, here taken hip centre to knee centre), leg
 0.246 H (knee to ankle), foot length 0.152 H, ankle height 0.039 H; segment masses 0.100 M
 (thigh), 0.0465 M (leg), 0.0145 M (foot) with centres of mass 0.433, 0.433 of the length from the
-proximal joint and at 0.50 of the foot from heel to toe. Muscles: :mod:`hipocp.generic_muscles`.
+proximal joint and at 0.50 of the foot from heel to toe. Muscles: :mod:`hipocp.generic.muscles`.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ REFERENCE_MASS_KG = 75.0
 
 def generic_model(*, height_m: float | None = None, body_mass_kg: float | None = None) -> Model:
     """The generic model, optionally scaled linearly to a subject's height and mass."""
-    from hipocp.generic_muscles import generic_muscles
+    from hipocp.generic.muscles import generic_muscles
 
     h, m = REFERENCE_HEIGHT_M, REFERENCE_MASS_KG
     femur, tibia = 0.245 * h, 0.246 * h

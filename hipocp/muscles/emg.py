@@ -11,7 +11,7 @@ The chain (:func:`process_emg`), every filter a zero-phase Butterworth
    :math:`u`;
 
 then :func:`emg_activations` turns excitations into activations with the first-order
-activation dynamics of :mod:`hipocp.hill` and samples them at the stance instants, and
+activation dynamics of :mod:`hipocp.muscles.hill` and samples them at the stance instants, and
 :func:`emg_tracking_term` is an objective term that tracks them,
 :math:`w \sum_j (a_j - \hat a_{c(j)})^2` over the elements :math:`j` mapped to a channel
 :math:`c(j)`, with the targets :math:`\hat a` a per-instant parameter ``emg_target``.
@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
-from hipocp.hill import CARDIFF, CurveSet, activation_from_excitation, hill_activations
+from hipocp.muscles.hill import CARDIFF, CurveSet, activation_from_excitation, hill_activations
 from hipocp.objectives import Term
 
 
@@ -81,7 +81,7 @@ def read_emg(path) -> EmgRecording:
     """
     path = Path(path)
     if path.suffix.lower() in (".mot", ".sto"):
-        from hipocp.opensim_files import read_storage
+        from hipocp.opensim.files import read_storage
 
         table = read_storage(path)
         channels, time, data = table.columns, table.time_s, table.data
@@ -311,7 +311,7 @@ def emg_tracking_term(channel_map: ChannelMap, *, weight: float = 1.0, hill: boo
     """Objective term :math:`\\sum_j (a_j - \\hat a_j)^2` over the tracked elements.
 
     ``hill=True`` tracks the Hill-type activations :math:`(f - P)/A` (a problem made by
-    :func:`hipocp.hill.with_hill`), otherwise ``f / f_max``. Set the targets with
+    :func:`hipocp.muscles.hill.with_hill`), otherwise ``f / f_max``. Set the targets with
     ``problem.parameter_values["emg_target"] = emg_targets(channel_map, activations)``.
     """
     tracked = [int(j) for j in channel_map.tracked]

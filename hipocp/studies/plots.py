@@ -48,14 +48,12 @@ def plot_overlaid(results: dict[str, Results], *, title: str = "", n_muscles: in
     return fig
 
 
-def plot_monte_carlo(rows: list[dict]):
+def plot_monte_carlo(rows: list[dict], outputs: dict[str, str]):
     """Histogram of each Monte Carlo output (fully solved samples) with its 5th, 50th and
-    95th percentiles."""
-    from hipocp.montecarlo import OUTPUTS
-
+    95th percentiles; ``outputs`` maps each row key to its axis label."""
     solved = [r for r in rows if r["instants_failed"] == 0]
-    fig, axes = plt.subplots(1, len(OUTPUTS), figsize=(4 * len(OUTPUTS), 3.4))
-    for ax, (name, label) in zip(axes, OUTPUTS.items(), strict=True):
+    fig, axes = plt.subplots(1, len(outputs), figsize=(4 * len(outputs), 3.4))
+    for ax, (name, label) in zip(axes, outputs.items(), strict=True):
         v = np.array([r[name] for r in solved], dtype=float)
         ax.set(xlabel=label, ylabel="samples")
         if v.size == 0:

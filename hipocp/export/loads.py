@@ -11,7 +11,7 @@ one ``time, value`` text file per curve and an include file of ``*AMPLITUDE, INP
 
 **Muscle forces on a bone surface** the user gives: point loads at the nearest nodes or
 tractions over attachment patches with polar-mapped fibre directions, computed in
-:mod:`hipocp.fe_muscles` (re-exported here).
+:mod:`hipocp.export.muscles` (re-exported here).
 
 Both are written as FEBio nodal forces, Abaqus concentrated loads (one load curve per loaded
 node and component, since magnitude and direction change over stance) and a VTK series
@@ -31,7 +31,7 @@ import meshio
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from hipocp.fe_muscles import (  # noqa: F401  (re-exported: the muscle half of the API)
+from hipocp.export.muscles import (  # noqa: F401  (re-exported: the muscle half of the API)
     FRAMES,
     UNITS,
     BoneSurface,

@@ -1,6 +1,6 @@
 r"""Checks and measurements of triangulated surfaces (:class:`~hipocp.contact.SurfaceMesh`).
 
-The mesh half of :mod:`hipocp.cartilage_io`, which re-exports the public names:
+The mesh half of :mod:`hipocp.contact.surfaces`, which re-exports the public names:
 
 * :func:`check_surface` / :func:`validate_surface`: degenerate faces, non-manifold edges
   (shared by more than two faces), inconsistent orientation (two faces traversing their shared
@@ -22,7 +22,7 @@ from scipy.optimize import least_squares
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from hipocp.contact import SurfaceMesh
+from hipocp.contact.foundation import SurfaceMesh
 
 _DEGENERATE_REL_AREA = 1e-10
 

@@ -1,10 +1,10 @@
-"""Reading a whole ``.osim`` file into an :class:`~hipocp.osim_model.OsimModel`.
+"""Reading a whole ``.osim`` file into an :class:`~hipocp.opensim.model.OsimModel`.
 
-:func:`read_osim` (re-exported by :mod:`hipocp.osim`) handles both layouts, OpenSim 4
+:func:`read_osim` (re-exported by :mod:`hipocp.opensim.kinematics`) handles both layouts, OpenSim 4
 (``<JointSet>``, sockets, PhysicalOffsetFrames) and OpenSim 3 (joints nested in bodies), turns
 every joint into its six transform axes, orders the joints parents first and reads the muscles,
 markers and the names of the other forces and constraints. The elements themselves are read by
-:mod:`hipocp.osim_elements`.
+:mod:`hipocp.opensim.elements`.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp.osim_elements import _EX, _EY, _EZ, _Reader
-from hipocp.osim_functions import Constant, LinearFunction
-from hipocp.osim_model import (
+from hipocp.opensim.elements import _EX, _EY, _EZ, _Reader
+from hipocp.opensim.functions import Constant, LinearFunction
+from hipocp.opensim.model import (
     Coordinate,
     Frame,
     Joint,

@@ -2,7 +2,7 @@
 
 Every multi-run study submits one task per run to a :class:`distributed.Client`. This module
 only makes that client (and the command-line options of the problem scripts that choose it);
-:mod:`hipocp.study` runs the tasks.
+:mod:`hipocp.studies.engine` runs the tasks.
 """
 
 from __future__ import annotations

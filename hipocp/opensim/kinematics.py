@@ -35,9 +35,9 @@ The ``opensim`` Python package is deliberately not imported: in the same process
 breaks CasADi.
 
 This module holds the kinematics and re-exports the rest: the functions of one coordinate from
-:mod:`hipocp.osim_functions`, the model dataclasses and rotations from :mod:`hipocp.osim_model`
-and :func:`read_osim` from :mod:`hipocp.osim_parse` (which reads the elements with
-:mod:`hipocp.osim_elements`).
+:mod:`hipocp.opensim.functions`, the model dataclasses and rotations from
+:mod:`hipocp.opensim.model` and :func:`read_osim` from :mod:`hipocp.opensim.parse` (which reads
+the elements with :mod:`hipocp.opensim.elements`).
 """
 
 from __future__ import annotations
@@ -46,8 +46,8 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 
-from hipocp.osim_elements import PATH_POINT_TYPES, WRAP_TYPES
-from hipocp.osim_functions import (
+from hipocp.opensim.elements import PATH_POINT_TYPES, WRAP_TYPES
+from hipocp.opensim.functions import (
     FUNCTION_TYPES,
     Constant,
     LinearFunction,
@@ -58,7 +58,7 @@ from hipocp.osim_functions import (
     PolynomialFunction,
     SimmSpline,
 )
-from hipocp.osim_model import (
+from hipocp.opensim.model import (
     Body,
     ConditionalPathPoint,
     Coordinate,
@@ -75,10 +75,10 @@ from hipocp.osim_model import (
     body_fixed_xyz,
     rotation_about,
 )
-from hipocp.osim_parse import JOINT_TYPES, read_osim
+from hipocp.opensim.parse import JOINT_TYPES, read_osim
 
 __all__ = [
-    # functions of one coordinate (hipocp.osim_functions)
+    # functions of one coordinate (hipocp.opensim.functions)
     "FUNCTION_TYPES",
     "Constant",
     "LinearFunction",
@@ -88,7 +88,7 @@ __all__ = [
     "PiecewiseLinearFunction",
     "PolynomialFunction",
     "SimmSpline",
-    # rotations and model data (hipocp.osim_model)
+    # rotations and model data (hipocp.opensim.model)
     "Body",
     "ConditionalPathPoint",
     "Coordinate",
@@ -104,7 +104,7 @@ __all__ = [
     "WrapObject",
     "body_fixed_xyz",
     "rotation_about",
-    # parsing (hipocp.osim_parse, hipocp.osim_elements)
+    # parsing (hipocp.opensim.parse, hipocp.opensim.elements)
     "JOINT_TYPES",
     "PATH_POINT_TYPES",
     "WRAP_TYPES",

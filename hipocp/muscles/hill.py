@@ -59,7 +59,8 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
-from hipocp.hill_curves import (  # noqa: F401  (re-exported: the curve half of the API)
+from hipocp.model import Model, leg_pose
+from hipocp.muscles.curves import (  # noqa: F401  (re-exported: the curve half of the API)
     CARDIFF,
     CURVE_SETS,
     THELEN2003,
@@ -70,7 +71,6 @@ from hipocp.hill_curves import (  # noqa: F401  (re-exported: the curve half of 
     passive_force_length,
     tendon_force,
 )
-from hipocp.model import Model, leg_pose
 from hipocp.problem import Problem
 from hipocp.trial import StanceLoads, Trial, instant_loads
 
@@ -194,7 +194,8 @@ def generic_parameters(
 
 
 def osim_parameters(osim, names) -> MuscleParameters:
-    """Architecture of the named muscles of an OpenSim model (:class:`hipocp.osim.OsimModel`)."""
+    """Architecture of the named muscles of an OpenSim model
+    (:class:`~hipocp.opensim.model.OsimModel`)."""
     muscles = [osim.muscle(n) for n in names]
     return MuscleParameters(
         names=tuple(names),
@@ -210,16 +211,16 @@ def osim_musculotendon_lengths(
     osim, kinematics_path, times_s, names, *, kinematics_cutoff_hz: float | None = 6.0
 ) -> np.ndarray:
     """(N, M) path lengths of OpenSim muscles at ``times_s``, from the kinematics processed as
-    :func:`hipocp.opensim_stance.opensim_stance` does (zero-phase low-pass, cubic spline).
+    :func:`hipocp.opensim.stance.opensim_stance` does (zero-phase low-pass, cubic spline).
 
-    Path wrapping is not computed (as everywhere in :mod:`hipocp.osim`).
+    Path wrapping is not computed (as everywhere in :mod:`hipocp.opensim.kinematics`).
     """
     from scipy.interpolate import CubicSpline
 
-    from hipocp.opensim_files import read_storage
-    from hipocp.opensim_stance import lowpass
-    from hipocp.osim import coordinates_from_storage
-    from hipocp.osim import path_lengths as osim_lengths
+    from hipocp.opensim.files import read_storage
+    from hipocp.opensim.kinematics import coordinates_from_storage
+    from hipocp.opensim.kinematics import path_lengths as osim_lengths
+    from hipocp.opensim.stance import lowpass
 
     kin = read_storage(kinematics_path, require_in_degrees=True)
     q = coordinates_from_storage(osim, kin)

@@ -1,8 +1,8 @@
 """An OpenSim model as frozen data: bodies, frames, joints, coordinates, muscles, markers.
 
-Also the rotations OpenSim's frames and joints are built from. :func:`hipocp.osim.read_osim`
-fills these dataclasses; the kinematics in :mod:`hipocp.osim` evaluate them. Re-exported by
-:mod:`hipocp.osim`.
+Also the rotations OpenSim's frames and joints are built from.
+:func:`hipocp.opensim.parse.read_osim` fills these dataclasses; the kinematics in
+:mod:`hipocp.opensim.kinematics` evaluate them. Re-exported by :mod:`hipocp.opensim.kinematics`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp.osim_functions import OsimFunction
+from hipocp.opensim.functions import OsimFunction
 
 # ---------------------------------------------------------------------------------------------
 # Rotations

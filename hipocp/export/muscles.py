@@ -16,7 +16,7 @@ attachment point towards its other end. Either
   muscle's resultant :math:`F`, integrate exactly to :math:`F`; :math:`Q` is the identity
   when the mapped fibres already add up along :math:`F` and its angle is reported.
 
-The writers (FEBio, Abaqus, VTK) are in :mod:`hipocp.fe_export`, which re-exports this
+The writers (FEBio, Abaqus, VTK) are in :mod:`hipocp.export.loads`, which re-exports this
 module's API.
 """
 

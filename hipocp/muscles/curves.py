@@ -1,4 +1,4 @@
-r"""Hill-type muscle curves and their parameter sets (the curve half of :mod:`hipocp.hill`).
+r"""Hill-type muscle curves and their parameter sets (the curve half of :mod:`hipocp.muscles.hill`).
 
 All quantities are normalised by the maximum isometric force :math:`F_0`, the optimal fibre
 length :math:`l_o` and the maximum contraction velocity :math:`v_{max} l_o`. The curves
@@ -9,9 +9,9 @@ length :math:`l_o` and the maximum contraction velocity :math:`v_{max} l_o`. The
 125:70-77) solved for the force at full activation (:func:`force_velocity`); the
 exponential-linear tendon curve (:func:`tendon_force`). The sets :data:`THELEN2003` (OpenSim's
 Thelen2003Muscle defaults) and :data:`CARDIFF` (the seed paper's activation dynamics) also carry
-the activation time constants used by :func:`hipocp.hill.activation_range`.
+the activation time constants used by :func:`hipocp.muscles.hill.activation_range`.
 
-:mod:`hipocp.hill` re-exports every name defined here.
+:mod:`hipocp.muscles.hill` re-exports every name defined here.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ The route from a segmented cartilage layer to a :class:`~hipocp.contact.Cartilag
    frame into the pelvis frame of hipocp (X anterior, Y superior, Z right).
 
 Steps 2 and 3, with the ray and cup-axis measurements (:func:`radial_hits`,
-:func:`opening_axis`), are in :mod:`hipocp.mesh_checks`; their public names are re-exported here.
+:func:`opening_axis`), are in :mod:`hipocp.contact.checks`; their public names are re-exported here.
 
 **Frames.** CT scanner coordinates are usually DICOM patient coordinates, LPS: x towards the
 patient's left, y posterior, z superior. The pelvis frame is then
@@ -40,17 +40,18 @@ axes: a pelvis tilted or rotated in the scanner stays tilted; pass an explicit r
 penetration from its own distance to the head centre, :math:`|x_i - c_0|`, so a real,
 non-spherical surface is still congruent per face at zero translation (every face touches the
 head, less the radial clearance :math:`g`); the sphere fit only fixes the head centre. The
-clearance and the material defaults are those of :func:`hipocp.lunate.generic_cartilage`.
+clearance and the material defaults are those of :func:`hipocp.generic.cartilage.generic_cartilage`.
 
 **Thickness.** With the femoral-head layer as well, the combined thickness of the elastic
 foundation is measured along the rays from the fitted head centre through the acetabular
 articular faces: acetabular layer (articular to bone-side sheet) plus femoral layer (bone-side
 to articular sheet), an area-weighted mean over the faces. Any gap between the two articular
 faces is not part of it (it is reported, and the radial clearance stays the generic one).
-This is the thickness of :func:`hipocp.lunate.generic_cartilage`: cartilage between the two
-subchondral bones. (The gap from the femoral articular face to the acetabular bone side, which
-counts the acetabular layer and the gap only, is reported as ``fc_articular_to_ac_bone``.)
-Without the femoral layer the thickness is a parameter, by default the generic 4 mm.
+This is the thickness of :func:`hipocp.generic.cartilage.generic_cartilage`: cartilage between
+the two subchondral bones. (The gap from the femoral articular face to the acetabular bone
+side, which counts the acetabular layer and the gap only, is reported as
+``fc_articular_to_ac_bone``.) Without the femoral layer the thickness is a parameter, by
+default the generic 4 mm.
 """
 
 from __future__ import annotations
@@ -67,8 +68,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from hipocp.contact import Cartilage, SurfaceMesh, validate_against_head
-from hipocp.mesh_checks import (  # noqa: F401  (re-exported: the mesh half of the API)
+from hipocp.contact.checks import (  # noqa: F401  (re-exported: the mesh half of the API)
     SurfaceCheck,
     _face_components,
     _radial_cos,
@@ -81,6 +81,7 @@ from hipocp.mesh_checks import (  # noqa: F401  (re-exported: the mesh half of t
     radial_hits,
     validate_surface,
 )
+from hipocp.contact.foundation import Cartilage, SurfaceMesh, validate_against_head
 
 log = logging.getLogger("hipocp")
 
@@ -393,7 +394,7 @@ def frame_rotation(frame) -> np.ndarray:
 
 
 def _material_defaults() -> dict:
-    from hipocp.lunate import generic_cartilage
+    from hipocp.generic.cartilage import generic_cartilage
 
     params = inspect.signature(generic_cartilage).parameters
     keys = ("thickness_m", "modulus_pa", "poisson", "law", "clearance_m", "smoothing_m")
@@ -487,7 +488,7 @@ def load_cartilage(
         measured; its fovea may leave a hole in its articular face.
     thickness_m : float, optional
         Combined thickness; overrides the measured one. Default: measured with ``head_path``,
-        else that of :func:`~hipocp.lunate.generic_cartilage` (4 mm).
+        else that of :func:`~hipocp.generic.cartilage.generic_cartilage` (4 mm).
     units, closed : passed to :func:`read_surface` / :func:`validate_surface`.
     rim_cos, hole_fraction : passed to :func:`split_layer`.
     check_opening : bool
@@ -497,7 +498,7 @@ def load_cartilage(
         Cartilage name (default: the file name).
     **material
         ``modulus_pa``, ``poisson``, ``law``, ``clearance_m``, ``smoothing_m``; defaults from
-        :func:`~hipocp.lunate.generic_cartilage`.
+        :func:`~hipocp.generic.cartilage.generic_cartilage`.
     """
     defaults = _material_defaults()
     unknown = set(material) - (set(defaults) - {"thickness_m"})

@@ -1,0 +1,11 @@
+"""OpenSim models and files, read without the ``opensim`` package (it breaks CasADi when both
+are imported in one process).
+
+* :mod:`~hipocp.opensim.files`: ``.mot``/``.sto`` tables, ExternalLoads ``.xml``, ``.sto``
+  writers;
+* :mod:`~hipocp.opensim.parse`, :mod:`~hipocp.opensim.elements`,
+  :mod:`~hipocp.opensim.functions`, :mod:`~hipocp.opensim.model`: the ``.osim`` reader, its
+  elements, OpenSim's functions and the frozen model data;
+* :mod:`~hipocp.opensim.kinematics`: forward kinematics, muscle paths, lengths, moment arms;
+* :mod:`~hipocp.opensim.stance`: an OpenSim trial turned into the loads of one stance.
+"""
