@@ -6,8 +6,8 @@ Each sample replaces the problem's cartilage by a generic lunate
 anteversion and coverage, with the base cartilage's Poisson's ratio, law, clearance and
 smoothing, and the sample's thickness and modulus. As in the sensitivity study, the thickness
 enters the foundation law and the translation bound; the surface is generated on the sphere of
-radius
-head radius + the base thickness, so that samples differing only in material share one NLP.
+radius head radius + the base thickness, so that samples differing only in material share one
+NLP.
 
 The study folder holds ``plan.json`` (distributions, seed, problem), ``samples/`` with one JSON
 file per finished sample (written atomically as it arrives; a folder of another plan is refused)
