@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hipocp import cli
 from hipocp.export import loads as fe
 from hipocp.io import read_table, write_summary
 from hipocp.results import Results
@@ -38,7 +39,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--results", type=Path, required=True, help="results folder")
     ap.add_argument("--prefix", default="", help="table prefix, e.g. coupled_ or hill_")
-    ap.add_argument("--out", type=Path, required=True, help="output folder")
+    cli.add_out(ap)
     ap.add_argument("--frame", default="pelvis", help="frame of the HCF curves: pelvis, femur")
     ap.add_argument("--on", default="femur", help="body the HCF acts on: femur (default), pelvis")
     ap.add_argument("--mesh", type=Path, help="bone surface mesh (any meshio format)")

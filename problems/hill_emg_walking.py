@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hipocp import cli
 from hipocp.export.loads import stance_geometry, write_stance_geometry
 from hipocp.io import write_results, write_summary, write_table
 from hipocp.muscles import emg, hill
@@ -63,7 +64,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--data-dir", type=Path, help="folder of the EMG walking trial")
     ap.add_argument("--default-trial", action="store_true", help="Hill vs ideal, default stance")
     ap.add_argument("--out", type=Path, help="output folder (default under results/)")
-    ap.add_argument("--instants", type=int, default=101, help="instants over stance")
+    cli.add_instants(ap, default=101)
     ap.add_argument("--curves", choices=sorted(hill.CURVE_SETS), default="cardiff")
     ap.add_argument("--tendon", choices=hill.TENDONS, default="rigid")
     ap.add_argument(
@@ -72,8 +73,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         default="walking",
         help="pose of the generic architecture: 15° hip and knee flexion, or standing",
     )
-    ap.add_argument("--mode", choices=["coupled", "rigid"], default="rigid")
-    ap.add_argument("--equilibrium", choices=["hip", "leg"], default="leg")
+    cli.add_mode(ap, default="rigid", choices=("coupled", "rigid"))
+    cli.add_equilibrium(ap, default="leg")
     ap.add_argument(
         "--weights",
         default="1,10,100",
@@ -81,7 +82,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     ap.add_argument("--delay", type=float, default=0.0, help="electromechanical delay (s)")
     ap.add_argument("--lowpass", type=float, default=20.0, help="EMG envelope cut-off (Hz)")
-    ap.add_argument("--no-progress", action="store_true")
+    cli.add_progress(ap)
     return ap.parse_args(argv)
 
 

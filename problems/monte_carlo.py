@@ -15,7 +15,8 @@ import json
 import sys
 from pathlib import Path
 
-from hipocp.studies.cluster import add_cluster_arguments, cluster_options, dask_client
+from hipocp import cli
+from hipocp.studies.cluster import cluster_options, dask_client
 from hipocp.studies.distributions import ContactDistributions, Fixed
 from hipocp.studies.engine import study_problem
 from hipocp.studies.montecarlo import monte_carlo
@@ -27,17 +28,17 @@ GEOMETRY = ("head_radius_m", "inclination_deg", "anteversion_deg", "coverage_deg
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=200, help="number of samples (200)")
-    ap.add_argument("--instants", type=int, default=14, help="instants over stance (14)")
+    cli.add_instants(ap, default=14)
     ap.add_argument("--seed", type=int, default=0, help="sample stream (0)")
-    ap.add_argument("--trial", type=Path, help="trial table (read_trial_csv) for the default")
+    cli.add_trial(ap)
     ap.add_argument(
         "--material-only",
         action="store_true",
         help="sample thickness and modulus only (fixed generic geometry: one NLP per worker)",
     )
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "monte_carlo")
-    ap.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    add_cluster_arguments(ap)
+    cli.add_out(ap, default=ROOT / "results" / "monte_carlo")
+    cli.add_progress(ap)
+    cli.add_cluster(ap)
     return ap.parse_args(argv)
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hipocp import cli
 from hipocp.io import write_summary, write_table
 from hipocp.objectives import builtin_term
 from hipocp.solve import solve
@@ -33,14 +34,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--instants", type=int, default=101, help="instants over stance (101)")
-    ap.add_argument("--trial", type=Path, help="trial table (read_trial_csv) for the default")
-    ap.add_argument("--mode", choices=["coupled", "rigid", "uncoupled"], default="coupled")
-    ap.add_argument(
-        "--objective",
-        default="activation_cubed",
-        help="built-in objective (activation_cubed, as the paper's AnyBody model)",
-    )
+    cli.add_instants(ap, default=101)
+    cli.add_trial(ap)
+    cli.add_mode(ap, default="coupled")
+    cli.add_objective(ap, default="activation_cubed", why="as the paper's AnyBody model")
     ap.add_argument("--frame", choices=["pelvis", "femur"], default="femur")
     ap.add_argument(
         "--hcf-fraction",
@@ -60,8 +57,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         default=0.10,
         help="criterion 2: assess where the net moment is at least this share of its peak (0.10)",
     )
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "muscle_contributions")
-    ap.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    cli.add_out(ap, default=ROOT / "results" / "muscle_contributions")
+    cli.add_progress(ap)
     return ap.parse_args(argv)
 
 

@@ -20,6 +20,7 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a script: make ``problems`` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from hipocp import cli
 from hipocp.generic.cartilage import generic_cartilage
 from hipocp.io import write_results, write_results_sto, write_summary
 from hipocp.objectives import builtin_term
@@ -41,21 +42,12 @@ def parse_args(argv=None) -> argparse.Namespace:
         default="r",
         help="stance side; a left stance is mirrored into right-limb frames",
     )
-    ap.add_argument("--out", type=Path, required=True, help="output folder")
-    ap.add_argument("--mode", choices=["coupled", "rigid", "uncoupled"], default="coupled")
-    ap.add_argument(
-        "--equilibrium",
-        choices=["hip", "leg"],
-        default="leg",
-        help="hip only, or hip plus knee/ankle/subtalar/mtp moments (default)",
-    )
+    cli.add_out(ap)
+    cli.add_mode(ap, default="coupled")
+    cli.add_equilibrium(ap, default="leg")
     ap.add_argument("--cartilage", type=Path, help="acetabular cartilage mesh (STL, PLY, ...)")
-    ap.add_argument("--instants", type=int, default=101, help="instants over stance")
-    ap.add_argument(
-        "--objective",
-        default="activation_squared",
-        help="built-in objective (activation_squared as OpenSim's default)",
-    )
+    cli.add_instants(ap, default=101)
+    cli.add_objective(ap, default="activation_squared", why="as OpenSim's static optimisation")
     ap.add_argument("--threshold", type=float, default=10.0, help="stance threshold (N)")
     ap.add_argument(
         "--kinematics-cutoff",
@@ -67,7 +59,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         "--grf-cutoff", type=float, default=0.0, help="low-pass cut-off of the GRF (Hz); 0 for none"
     )
     ap.add_argument("--quasi-static", action="store_true", help="leave out the leg's inertia")
-    ap.add_argument("--no-progress", action="store_true")
+    cli.add_progress(ap)
     return ap.parse_args(argv)
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from hipocp import cli
 from hipocp.generic.cartilage import generic_cartilage
 from hipocp.io import write_results, write_summary
 from hipocp.objectives import builtin_term
@@ -106,8 +107,8 @@ def plot_agreement(runs: dict, ref_t, ref_f, bw, ax=None):
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data-dir", type=Path, default=ROOT.parent / "shared" / "data")
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "opensim_tutorial")
-    ap.add_argument("--instants", type=int, default=81)
+    cli.add_out(ap, default=ROOT / "results" / "opensim_tutorial")
+    cli.add_instants(ap, default=81)
     args = ap.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)

@@ -12,7 +12,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from hipocp.studies.cluster import add_cluster_arguments, cluster_options, dask_client
+from hipocp import cli
+from hipocp.studies.cluster import cluster_options, dask_client
 from hipocp.studies.engine import ResultStore, problem_fingerprint, study_problem, write_rows
 from hipocp.studies.plots import plot_overlaid, save
 from hipocp.studies.recruitment import CRITERIA, recruitment_study
@@ -22,15 +23,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--instants", type=int, default=14, help="instants over stance (14)")
-    ap.add_argument("--trial", type=Path, help="trial table (read_trial_csv) for the default")
+    cli.add_instants(ap, default=14)
+    cli.add_trial(ap)
     ap.add_argument(
         "--criteria", nargs="+", default=list(CRITERIA), help=f"built-in objectives {CRITERIA}"
     )
-    ap.add_argument("--mode", choices=["coupled", "rigid", "uncoupled"], default="coupled")
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "recruitment")
-    ap.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    add_cluster_arguments(ap)
+    cli.add_mode(ap, default="coupled")
+    cli.add_out(ap, default=ROOT / "results" / "recruitment")
+    cli.add_progress(ap)
+    cli.add_cluster(ap)
     return ap.parse_args(argv)
 
 

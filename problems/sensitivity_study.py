@@ -16,8 +16,9 @@ import json
 import sys
 from pathlib import Path
 
+from hipocp import cli
 from hipocp.io import write_summary
-from hipocp.studies.cluster import add_cluster_arguments, cluster_options, dask_client
+from hipocp.studies.cluster import cluster_options, dask_client
 from hipocp.studies.engine import ResultStore, problem_fingerprint, study_problem, write_rows
 from hipocp.studies.plots import plot_overlaid, save
 from hipocp.studies.sensitivity import sensitivity_study
@@ -27,11 +28,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--instants", type=int, default=14, help="instants over stance (14)")
-    ap.add_argument("--trial", type=Path, help="trial table (read_trial_csv) for the default")
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "sensitivity")
-    ap.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    add_cluster_arguments(ap)
+    cli.add_instants(ap, default=14)
+    cli.add_trial(ap)
+    cli.add_out(ap, default=ROOT / "results" / "sensitivity")
+    cli.add_progress(ap)
+    cli.add_cluster(ap)
     return ap.parse_args(argv)
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a script: make ``problems`` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from hipocp import cli
 from hipocp.io import write_results, write_summary
 from hipocp.nlp import MODES
 from hipocp.plots import plot_hcf, plot_muscle_forces, save
@@ -39,15 +40,15 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument(
         "--tlem-dir", type=Path, required=True, help="folder with the TLEM 2.0 tables (CSV)"
     )
-    ap.add_argument("--out", type=Path, required=True, help="output folder")
-    ap.add_argument("--instants", type=int, default=101, help="instants over stance (101)")
-    ap.add_argument(
-        "--mode",
-        choices=list(MODES),
+    cli.add_out(ap)
+    cli.add_instants(ap, default=101)
+    cli.add_mode(
+        ap,
         default=None,
+        choices=MODES,
         help="solve only this mode (default: coupled and uncoupled, written as a pair)",
     )
-    ap.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    cli.add_progress(ap)
     return ap.parse_args(argv)
 
 

@@ -16,6 +16,7 @@ import argparse
 import json
 from pathlib import Path
 
+from hipocp import cli
 from hipocp.io import write_summary
 from hipocp.solve import solve
 from hipocp.studies.engine import study_problem
@@ -50,11 +51,11 @@ def parse_args(argv=None) -> argparse.Namespace:
         metavar=("START", "END"),
         help="heel strike and toe-off (s) when the measured series covers more than a stance",
     )
-    ap.add_argument("--instants", type=int, default=101, help="instants over stance (101)")
-    ap.add_argument("--trial", type=Path, help="trial table (read_trial_csv) for the default")
-    ap.add_argument("--mode", choices=["coupled", "rigid", "uncoupled"], default="coupled")
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "validate_hcf")
-    ap.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    cli.add_instants(ap, default=101)
+    cli.add_trial(ap)
+    cli.add_mode(ap, default="coupled")
+    cli.add_out(ap, default=ROOT / "results" / "validate_hcf")
+    cli.add_progress(ap)
     return ap.parse_args(argv)
 
 

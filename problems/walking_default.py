@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+from hipocp import cli
 from hipocp.io import write_pressure_series, write_results, write_summary
 from hipocp.objectives import builtin_term
 from hipocp.plots import (
@@ -54,13 +55,9 @@ SUMMARY_KEYS = [
 
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--instants", type=int, default=101, help="instants over stance (101)")
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "walking_default")
-    ap.add_argument(
-        "--objective",
-        default="stress_squared",
-        help="built-in objective: stress_squared, activation_squared, activation_cubed, min_max",
-    )
+    cli.add_instants(ap, default=101)
+    cli.add_out(ap, default=ROOT / "results" / "walking_default")
+    cli.add_objective(ap, default="stress_squared", why="as the paper")
     ap.add_argument("--law", choices=["linear", "log"], default="linear", help="contact law")
     ap.add_argument(
         "--cartilage",
@@ -73,7 +70,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         help="femoral-head cartilage layer of the same hip (head fit and measured thickness)",
     )
     ap.add_argument("--jit", action="store_true", help="compile the NLP with a C compiler")
-    ap.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    cli.add_progress(ap)
     return ap.parse_args(argv)
 
 

@@ -1,7 +1,7 @@
 """Dask clients for the studies: a local cluster by default, or an existing scheduler.
 
 Every multi-run study submits one task per run to a :class:`distributed.Client`. This module
-only makes that client (and the command-line options of the problem scripts that choose it);
+only makes that client (from the options that :func:`hipocp.cli.add_cluster` adds to a script);
 :mod:`hipocp.studies.engine` runs the tasks.
 """
 
@@ -85,29 +85,8 @@ def dask_client(options: ClusterOptions | None = None):
         cluster.close()
 
 
-def add_cluster_arguments(parser: argparse.ArgumentParser, *, workers: int = 2) -> None:
-    """Add ``--workers``, ``--threads``, ``--scheduler`` and ``--scheduler-timeout``."""
-    group = parser.add_argument_group("Dask")
-    group.add_argument(
-        "--workers", type=int, default=workers, help=f"local worker processes ({workers})"
-    )
-    group.add_argument("--threads", type=int, default=1, help="threads per local worker (1)")
-    group.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="address of a running Dask scheduler (tcp://host:8786) instead of a local cluster",
-    )
-    group.add_argument(
-        "--scheduler-timeout",
-        type=float,
-        default=10.0,
-        metavar="SECONDS",
-        help="give up reaching --scheduler after this long (10)",
-    )
-
-
 def cluster_options(args: argparse.Namespace) -> ClusterOptions:
-    """The :class:`ClusterOptions` of parsed :func:`add_cluster_arguments` options."""
+    """The :class:`ClusterOptions` of options parsed with :func:`hipocp.cli.add_cluster`."""
     return ClusterOptions(
         workers=args.workers,
         threads=args.threads,
