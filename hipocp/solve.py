@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import sys
 import time
+import types
 from collections.abc import Callable
 
 import numpy as np
@@ -293,3 +295,18 @@ def _contact_summary(cart, pressures: np.ndarray) -> dict:
         "contact_area_m2": contact_area,
         "pressure_centre_m": centre,
     }
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable as :func:`solve`.
+
+    ``hipocp.solve`` is both this module and the function the package exports. Importing the
+    module (``from hipocp.solve import solve`` anywhere) rebinds the package attribute
+    ``hipocp.solve`` to the module, so ``hipocp.solve(problem)`` must work on the module too.
+    """
+
+    def __call__(self, problem: Problem, **options):
+        return solve(problem, **options)
+
+
+sys.modules[__name__].__class__ = _CallableModule
