@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from hipocp.contact.foundation import Cartilage, contact_state
+from hipocp.contact.inverse import ContactOnlySolver, contact_only_solver
 from hipocp.model import Model, MuscleSet
 from hipocp.objectives import Context, Term, check_terms
 from hipocp.trial import InstantLoads
@@ -135,7 +136,7 @@ class InstantNLP:
     lbg: np.ndarray
     ubg: np.ndarray
     term_values: ca.Function
-    contact_solver: ca.Function | None
+    contact_solver: ContactOnlySolver | None
     body_weight_n: float
     aux_bounds: tuple[tuple[float, float, slice], ...] = ()
 
@@ -396,7 +397,7 @@ def build_instant_nlp(
 
     contact_solver = None
     if mode == "uncoupled":
-        contact_solver = contact_only_solver(cartilage, bw, options)
+        contact_solver = contact_only_solver(cartilage, bw)
 
     layout = Layout(
         forces=sl_forces,
@@ -425,22 +426,3 @@ def build_instant_nlp(
         aux_bounds=tuple(aux_bounds),
     )
 
-
-def contact_only_solver(cartilage: Cartilage, bw: float, options: SolverOptions):
-    """Contact-only problem of the uncoupled route: find u with F_c(u) equal to a given force.
-
-    Parameters ``[target_bw (3), thickness, k_aggregate]``; unknown ``u_mm``, bounded as in the
-    coupled mode (pass ``lbx``/``ubx`` from :func:`translation_bounds_mm`); a square system of
-    three equations solved by Ipopt.
-    """
-    u_mm = ca.SX.sym("u_mm", 3)
-    target, h, k = ca.SX.sym("target_bw", 3), ca.SX.sym("thickness"), ca.SX.sym("k_aggregate")
-    _, f_contact, _ = contact_state(cartilage, u_mm * 1e-3, thickness=h, k_aggregate=k)
-    nlp = {
-        "x": u_mm,
-        "p": ca.vertcat(target, h, k),
-        "f": 0,
-        "g": f_contact / bw - target,
-    }
-    opts = _ipopt_options(options, warm=False)
-    return ca.nlpsol("contact_only", "ipopt", nlp, opts)

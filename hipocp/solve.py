@@ -178,26 +178,24 @@ def solve(
             t1 = time.perf_counter()
             u_start = previous_u if previous_u is not None else cart.translation_guess(joint_force)
             csol = nlp.contact_solver(
-                x0=u_start * 1e3,
-                lbx=-u_lim,
-                ubx=u_lim,
-                p=np.concatenate([joint_force / bw, [cart.thickness_m, cart.aggregate_modulus_pa]]),
-                lbg=0.0,
-                ubg=0.0,
+                joint_force,
+                start_m=u_start,
+                bound_mm=u_lim,
+                thickness_m=cart.thickness_m,
+                k_aggregate_pa=cart.aggregate_modulus_pa,
             )
             elapsed += time.perf_counter() - t1
-            cstats = nlp.contact_solver.stats()
-            iterations += int(cstats["iter_count"])
-            u = np.asarray(csol["x"]).ravel() * 1e-3
+            iterations += csol.iterations
+            u = csol.translation_m
             _, f_c, _ = contact_state(cart, u)
             contact_res[k] = float(np.abs(f_c - joint_force).max() / bw)
-            if not cstats["success"]:
-                reasons.append(f"contact-only solve: {cstats['return_status']}")
+            if not csol.success:
+                reasons.append(f"contact-only solve: {csol.reason}")
             if contact_res[k] > opts.force_tol_bw:
                 reasons.append(
                     f"contact force misses the joint reaction by {contact_res[k]:.2e} BW"
                 )
-            previous_u = u if cstats["success"] else None
+            previous_u = u if csol.success else None
 
         u_all[k] = u
         if cart is not None:

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from hipocp.contact.foundation import Cartilage, contact_state, penetration, pressure_law
+from hipocp.contact.inverse import contact_only_solver
 from hipocp.generic.cartilage import lunate_surface
-from hipocp.nlp import SolverOptions, contact_only_solver
 
 R_HEAD, H = 0.025, 0.004
 R_CUP = R_HEAD + H
@@ -40,19 +40,10 @@ def cup(n_faces=2000, **kw) -> Cartilage:
 
 
 def solve_for_force(cart: Cartilage, force_on_head):
-    solver = contact_only_solver(cart, BW, SolverOptions())
-    sol = solver(
-        x0=np.zeros(3),
-        lbx=-2.0,
-        ubx=2.0,
-        p=np.concatenate(
-            [np.asarray(force_on_head) / BW, [cart.thickness_m, cart.aggregate_modulus_pa]]
-        ),
-        lbg=0.0,
-        ubg=0.0,
-    )
-    assert solver.stats()["success"], solver.stats()["return_status"]
-    return np.asarray(sol["x"]).ravel() * 1e-3
+    solver = contact_only_solver(cart, BW)
+    out = solver(np.asarray(force_on_head, dtype=float), start_m=np.zeros(3), bound_mm=2.0)
+    assert out.success, out.reason
+    return out.translation_m
 
 
 def test_aggregate_modulus():
