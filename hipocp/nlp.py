@@ -425,4 +425,3 @@ def build_instant_nlp(
         body_weight_n=bw,
         aux_bounds=tuple(aux_bounds),
     )
-
