@@ -12,7 +12,6 @@ import os
 from contextlib import contextmanager
 from pathlib import Path
 
-import meshio
 import numpy as np
 
 from hipocp.contact.foundation import Cartilage
@@ -140,6 +139,8 @@ def write_pressure_series(res: Results, cartilage: Cartilage, out_dir, *, stem="
     Cell data: ``pressure_mpa`` (exact law at the solution) and ``loaded`` (1 where d > 0).
     Points in mm, pelvis frame.
     """
+    import meshio
+
     if res.pressures_pa is None:
         raise ValueError("these results have no contact pressures (rigid mode)")
     out = Path(out_dir)

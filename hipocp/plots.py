@@ -1,16 +1,15 @@
-"""Figures of a stance solve. Each function takes an ``Axes`` (or makes one) and returns it."""
+"""Figures of a stance solve. Each function takes an ``Axes`` (or makes one) and returns it.
+
+matplotlib (Agg backend) is imported when the first figure is made, not with this module, so
+that a run that draws nothing does not pay for it.
+"""
 
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.tri import Triangulation  # noqa: E402
-
-from hipocp.contact.foundation import Cartilage  # noqa: E402
-from hipocp.results import Results  # noqa: E402
+from hipocp.contact.foundation import Cartilage
+from hipocp.results import Results
 
 PHASES = {
     "heel strike": 0.0,
@@ -21,9 +20,19 @@ PHASES = {
 }
 
 
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend, imported on first use."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def _axes(ax):
     if ax is None:
-        _, ax = plt.subplots(figsize=(6, 4))
+        _, ax = pyplot().subplots(figsize=(6, 4))
     return ax
 
 
@@ -119,6 +128,8 @@ def _map_coordinates(cartilage: Cartilage):
 
 def plot_pressure_map(res: Results, cartilage: Cartilage, k: int, *, vmax=None, ax=None):
     """Pressure (MPa) on the acetabular surface at instant ``k``, seen from the head."""
+    from matplotlib.tri import Triangulation
+
     ax = _axes(ax)
     x, y = _map_coordinates(cartilage)
     tri = Triangulation(x, y, cartilage.mesh.faces)
@@ -142,7 +153,7 @@ def plot_pressure_map(res: Results, cartilage: Cartilage, k: int, *, vmax=None, 
 
 def pressure_map_figure(res: Results, cartilage: Cartilage):
     """Pressure maps at heel strike, weight acceptance, mid-stance, push-off and toe-off."""
-    fig, axes = plt.subplots(1, len(PHASES), figsize=(3.2 * len(PHASES), 3.4))
+    fig, axes = pyplot().subplots(1, len(PHASES), figsize=(3.2 * len(PHASES), 3.4))
     vmax = res.peak_pressure_pa.max() / 1e6
     art = None
     for i, (ax, (label, pct)) in enumerate(zip(axes, PHASES.items(), strict=True)):
@@ -160,6 +171,6 @@ def pressure_map_figure(res: Results, cartilage: Cartilage):
 
 def save(fig_or_ax, path) -> None:
     """Save the figure of an ``Axes`` or ``Figure`` as PNG and close it."""
-    fig = fig_or_ax if isinstance(fig_or_ax, plt.Figure) else fig_or_ax.figure
+    fig = fig_or_ax if hasattr(fig_or_ax, "savefig") else fig_or_ax.figure
     fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    pyplot().close(fig)

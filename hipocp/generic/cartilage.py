@@ -37,7 +37,6 @@ the head centre.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from hipocp.contact.foundation import Cartilage, SurfaceMesh
 
@@ -260,6 +259,8 @@ def _fibonacci_sphere(n: int) -> np.ndarray:
 
 
 def _triangulate(n_points: int, keep) -> SurfaceMesh:
+    from scipy.spatial import ConvexHull
+
     unit = _fibonacci_sphere(n_points)
     faces = ConvexHull(unit).simplices
     faces = faces[keep(unit[faces].mean(axis=1))]

@@ -25,7 +25,6 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from hipocp.muscles.hill import CARDIFF, CurveSet, activation_from_excitation, hill_activations
 from hipocp.objectives import Term
@@ -173,6 +172,8 @@ def process_emg(
         ``{channel: maximum}`` mapping (in the units of the processed envelope) for every
         processed channel.
     """
+    from scipy.signal import butter, sosfiltfilt  # only when filtering (a slow import)
+
     names = tuple(recording.channels if channels is None else channels)
     for name in names:
         recording.channel(name)

@@ -41,7 +41,6 @@ from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.signal import butter, filtfilt
 
 from hipocp.model import MuscleSet
 from hipocp.opensim.files import external_force_columns, read_external_loads, read_storage
@@ -92,6 +91,8 @@ def lowpass(values: np.ndarray, rate_hz: float, cutoff_hz: float | None, *, orde
             f"filter cut-off {cutoff_hz} Hz must be between 0 and the Nyquist frequency "
             f"{nyquist:g} Hz"
         )
+    from scipy.signal import butter, filtfilt  # only when filtering (a slow import)
+
     b, a = butter(order, cutoff_hz / nyquist)
     return filtfilt(b, a, values, axis=0)
 

@@ -5,10 +5,9 @@ Each function returns a ``Figure``; :func:`hipocp.plots.save` writes it.
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 
-from hipocp.plots import save  # noqa: F401  (re-exported for the studies)
+from hipocp.plots import pyplot, save  # noqa: F401  (save re-exported for the studies)
 from hipocp.results import Results
 
 
@@ -23,6 +22,7 @@ def plot_overlaid(results: dict[str, Results], *, title: str = "", n_muscles: in
     runs = list(results.items())
     ref = runs[0][1]
     groups = _major_groups(ref, n_muscles)
+    plt = pyplot()
     fig, axes = plt.subplots(2, 4, figsize=(16, 7), sharex=True)
 
     def scaled(name, factor):
@@ -52,6 +52,7 @@ def plot_monte_carlo(rows: list[dict], outputs: dict[str, str]):
     """Histogram of each Monte Carlo output (fully solved samples) with its 5th, 50th and
     95th percentiles; ``outputs`` maps each row key to its axis label."""
     solved = [r for r in rows if r["instants_failed"] == 0]
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(outputs), figsize=(4 * len(outputs), 3.4))
     for ax, (name, label) in zip(axes, outputs.items(), strict=True):
         v = np.array([r[name] for r in solved], dtype=float)
@@ -92,6 +93,7 @@ def plot_contributions(con, *, n_muscles: int = 8):
     order = list(np.argsort(np.abs(f).sum(axis=(0, 2)))[::-1])
     top, rest = order[:n_muscles], order[n_muscles:]
     labels = [con.group_names[j] for j in top] + ["other muscles", "GRF", "gravity", "inertia"]
+    plt = pyplot()
     palette = plt.cm.tab20(np.linspace(0, 1, 20))
     colours = {label: palette[i % 20] for i, label in enumerate(labels)}
     fig, axes = plt.subplots(2, 3, figsize=(16, 8), sharex=True)
@@ -119,7 +121,7 @@ def plot_contributions(con, *, n_muscles: int = 8):
 def plot_validation(res: Results, measured, metrics: dict):
     """Model and measured HCF components and magnitude (BW) in the measured frame."""
     model = (res.hcf_femur_n if measured.frame == "femur" else res.hcf_pelvis_n) / res.body_weight_n
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = pyplot().subplots(figsize=(7, 4.5))
     colours = {"x": "tab:red", "y": "tab:green", "z": "tab:blue"}
     for i, a in enumerate("xyz"):
         ax.plot(res.stance_pct, model[:, i], color=colours[a], label=f"{a} model")
