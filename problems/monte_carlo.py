@@ -38,6 +38,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     cli.add_out(ap, default=ROOT / "results" / "monte_carlo")
     cli.add_progress(ap)
+    cli.add_no_figures(ap)
     cli.add_cluster(ap)
     return ap.parse_args(argv)
 
@@ -68,6 +69,7 @@ def main(argv=None) -> dict:
             seed=args.seed,
             client=client,
             progress=not args.no_progress,
+            figures=not args.no_figures,
         )
     report = {
         "status": outcome.status,

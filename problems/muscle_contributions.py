@@ -59,6 +59,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     cli.add_out(ap, default=ROOT / "results" / "muscle_contributions")
     cli.add_progress(ap)
+    cli.add_no_figures(ap)
     return ap.parse_args(argv)
 
 
@@ -78,7 +79,8 @@ def main(argv=None) -> dict:
     write_table(out / "contributions.csv", CONTRIBUTION_HEADER, contribution_rows(con, **flags))
     per_muscle = flag_summary(con, **flags)
     write_rows(out / "contribution_flags.csv", per_muscle)
-    save(plot_contributions(con), out / "contributions.png")
+    if not args.no_figures:
+        save(plot_contributions(con), out / "contributions.png")
     summary = {
         "problem": problem.name,
         "mode": args.mode,

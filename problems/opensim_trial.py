@@ -60,6 +60,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     ap.add_argument("--quasi-static", action="store_true", help="leave out the leg's inertia")
     cli.add_progress(ap)
+    cli.add_no_figures(ap)
     return ap.parse_args(argv)
 
 
@@ -108,13 +109,14 @@ def main(argv=None) -> dict:
 
         coupled = solve(problem, progress=progress)
         uncoupled = solve(problem.with_mode("uncoupled"), progress=progress)
-        summary = write_outputs(coupled, uncoupled, problem, out)
+        summary = write_outputs(coupled, uncoupled, problem, out, figures=not args.no_figures)
         write_results_sto(coupled, out, prefix="coupled_")
     else:
         res = solve(problem, progress=progress)
         write_results(res, out, prefix=f"{args.mode}_")
         write_results_sto(res, out, prefix=f"{args.mode}_")
-        save(plot_hcf([res], frame="femur"), out / "hcf_femur.png")
+        if not args.no_figures:
+            save(plot_hcf([res], frame="femur"), out / "hcf_femur.png")
         summary = res.summary()
     summary["stance"] = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(info).items()}
     write_summary(summary, out / "summary.json")

@@ -16,7 +16,6 @@ import argparse
 import json
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from hipocp import cli
@@ -24,7 +23,7 @@ from hipocp.generic.cartilage import generic_cartilage
 from hipocp.io import write_results, write_summary
 from hipocp.objectives import builtin_term
 from hipocp.opensim.stance import opensim_stance
-from hipocp.plots import save
+from hipocp.plots import pyplot, save
 from hipocp.problem import Problem
 from hipocp.results import compare
 from hipocp.solve import solve
@@ -62,7 +61,7 @@ def tutorial_problem(data_dir: Path, *, n_instants=81, equilibrium="leg", inerti
 def plot_agreement(runs: dict, ref_t, ref_f, bw, ax=None):
     """HCF magnitude and components (BW, femur frame) of hipocp runs and OpenSim."""
     if ax is None:
-        _, ax = plt.subplots(figsize=(7, 4.5))
+        _, ax = pyplot().subplots(figsize=(7, 4.5))
     colours = {"x": "tab:red", "y": "tab:green", "z": "tab:blue"}
     any_res = next(iter(runs.values()))
     mask = (ref_t >= any_res.time_s[0]) & (ref_t <= any_res.time_s[-1])
@@ -109,6 +108,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--data-dir", type=Path, default=ROOT.parent / "shared" / "data")
     cli.add_out(ap, default=ROOT / "results" / "opensim_tutorial")
     cli.add_instants(ap, default=81)
+    cli.add_no_figures(ap)
     args = ap.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -147,12 +147,13 @@ def main(argv=None) -> dict:
             "max_head_translation_mm": coupled.summary()["max_head_translation_mm"],
         }
     )
-    runs_plot = {
-        "rigid, whole leg": best,
-        "rigid, hip only": runs["rigid, hip only, inertia"],
-        "coupled, whole leg": coupled,
-    }
-    save(plot_agreement(runs_plot, ref_t, ref_f, best.body_weight_n), out / "agreement.png")
+    if not args.no_figures:
+        runs_plot = {
+            "rigid, whole leg": best,
+            "rigid, hip only": runs["rigid, hip only, inertia"],
+            "coupled, whole leg": coupled,
+        }
+        save(plot_agreement(runs_plot, ref_t, ref_f, best.body_weight_n), out / "agreement.png")
     summary["stance_s"] = [info.start_s, info.end_s]
     write_summary(summary, out / "summary.json")
     print(json.dumps(summary, indent=2, default=str))

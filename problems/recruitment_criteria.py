@@ -31,6 +31,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_mode(ap, default="coupled")
     cli.add_out(ap, default=ROOT / "results" / "recruitment")
     cli.add_progress(ap)
+    cli.add_no_figures(ap)
     cli.add_cluster(ap)
     return ap.parse_args(argv)
 
@@ -52,7 +53,7 @@ def main(argv=None) -> list[dict]:
     rows = study.table()
     write_rows(args.out / "recruitment.csv", rows)
     runs = {c: study.results[c] for c in study.criteria if c in study.results}
-    if runs:
+    if runs and not args.no_figures:
         save(
             plot_overlaid(runs, title=f"recruitment criteria ({args.mode})", n_muscles=4),
             args.out / "recruitment.png",

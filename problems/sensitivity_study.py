@@ -32,6 +32,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_trial(ap)
     cli.add_out(ap, default=ROOT / "results" / "sensitivity")
     cli.add_progress(ap)
+    cli.add_no_figures(ap)
     cli.add_cluster(ap)
     return ap.parse_args(argv)
 
@@ -54,7 +55,7 @@ def main(argv=None) -> dict:
             for v in study.variants
             if (v.name, mode) in study.results
         }
-        if runs:
+        if runs and not args.no_figures:
             fig = plot_overlaid(runs, title=f"cartilage sensitivity, {mode}")
             save(fig, out / f"sensitivity_{mode}.png")
     findings = {

@@ -49,6 +49,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         help="solve only this mode (default: coupled and uncoupled, written as a pair)",
     )
     cli.add_progress(ap)
+    cli.add_no_figures(ap)
     return ap.parse_args(argv)
 
 
@@ -68,7 +69,7 @@ def main(argv=None) -> dict:
     if args.mode is None:
         coupled = solve(problem, progress=progress)
         uncoupled = solve(problem.with_mode("uncoupled"), progress=progress)
-        summary = write_outputs(coupled, uncoupled, problem, args.out)
+        summary = write_outputs(coupled, uncoupled, problem, args.out, figures=not args.no_figures)
         failed = summary["instants_failed"] + summary["uncoupled"]["instants_failed"]
     else:
         single = problem.with_mode(args.mode)
@@ -78,8 +79,9 @@ def main(argv=None) -> dict:
         args.out.mkdir(parents=True, exist_ok=True)
         write_results(res, args.out, prefix=f"{args.mode}_")
         summary = res.summary()
-        save(plot_hcf([res]), args.out / "hcf.png")
-        save(plot_muscle_forces(res), args.out / "muscle_forces.png")
+        if not args.no_figures:
+            save(plot_hcf([res]), args.out / "hcf.png")
+            save(plot_muscle_forces(res), args.out / "muscle_forces.png")
         failed = summary["instants_failed"]
     summary["wall_time_s"] = time.perf_counter() - t0
     write_summary(summary, args.out / "summary.json")

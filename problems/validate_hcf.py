@@ -56,6 +56,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_mode(ap, default="coupled")
     cli.add_out(ap, default=ROOT / "results" / "validate_hcf")
     cli.add_progress(ap)
+    cli.add_no_figures(ap)
     return ap.parse_args(argv)
 
 
@@ -75,7 +76,8 @@ def main(argv=None) -> dict:
     res = solve(problem, progress=not args.no_progress)
     metrics = validate_hcf(res, measured)
     args.out.mkdir(parents=True, exist_ok=True)
-    save(plot_validation(res, measured, metrics), args.out / "validation.png")
+    if not args.no_figures:
+        save(plot_validation(res, measured, metrics), args.out / "validation.png")
     report = {"measured": str(args.measured), "unit": args.unit, "mode": args.mode} | metrics
     write_summary(report, args.out / "validation.json")
     print(json.dumps(report, indent=2))

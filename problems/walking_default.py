@@ -71,23 +71,28 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     ap.add_argument("--jit", action="store_true", help="compile the NLP with a C compiler")
     cli.add_progress(ap)
+    cli.add_no_figures(ap)
     return ap.parse_args(argv)
 
 
-def write_outputs(coupled: Results, uncoupled: Results, problem: Problem, out: Path) -> dict:
-    """Tables, summary, figures and pressure series of a coupled/uncoupled pair."""
+def write_outputs(
+    coupled: Results, uncoupled: Results, problem: Problem, out: Path, *, figures: bool = True
+) -> dict:
+    """Tables, summary, pressure series and (unless ``figures`` is false) figures of a
+    coupled/uncoupled pair."""
     out.mkdir(parents=True, exist_ok=True)
     write_results(coupled, out, prefix="coupled_")
     write_results(uncoupled, out, prefix="uncoupled_")
     write_pressure_series(coupled, problem.cartilage, out / "pressure_series")
     summary = coupled.summary() | compare(coupled, uncoupled)
     summary["uncoupled"] = uncoupled.summary()
-    save(plot_hcf([coupled, uncoupled]), out / "hcf.png")
-    save(plot_hcf([coupled, uncoupled], frame="femur"), out / "hcf_femur.png")
-    save(plot_muscle_forces(coupled), out / "muscle_forces.png")
-    save(plot_contact([coupled, uncoupled]), out / "contact.png")
-    save(plot_translation([coupled, uncoupled]), out / "head_translation.png")
-    save(pressure_map_figure(coupled, problem.cartilage), out / "pressure_maps.png")
+    if figures:
+        save(plot_hcf([coupled, uncoupled]), out / "hcf.png")
+        save(plot_hcf([coupled, uncoupled], frame="femur"), out / "hcf_femur.png")
+        save(plot_muscle_forces(coupled), out / "muscle_forces.png")
+        save(plot_contact([coupled, uncoupled]), out / "contact.png")
+        save(plot_translation([coupled, uncoupled]), out / "head_translation.png")
+        save(pressure_map_figure(coupled, problem.cartilage), out / "pressure_maps.png")
     write_summary(summary, out / "summary.json")
     return summary
 
@@ -111,7 +116,7 @@ def main(argv=None) -> dict:
     t0 = time.perf_counter()
     coupled = solve(problem, progress=not args.no_progress)
     uncoupled = solve(problem.with_mode("uncoupled"), progress=not args.no_progress)
-    summary = write_outputs(coupled, uncoupled, problem, args.out)
+    summary = write_outputs(coupled, uncoupled, problem, args.out, figures=not args.no_figures)
     summary["wall_time_s"] = time.perf_counter() - t0
     print(json.dumps({k: summary.get(k) for k in SUMMARY_KEYS}, indent=2))
     print(f"results written to {args.out}")

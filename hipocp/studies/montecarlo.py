@@ -148,6 +148,7 @@ def monte_carlo(
     n_faces: int = 2400,
     client=None,
     progress: bool = True,
+    figures: bool = True,
     on_result=None,
 ) -> MonteCarloOutcome:
     """Run (or resume) ``n_samples`` samples of the contact model on ``problem``.
@@ -161,6 +162,7 @@ def monte_carlo(
     seed : sample ``i`` is drawn from the stream ``(seed, i)``; more samples extend a study.
     n_faces : target face count of every generated surface.
     client : a :class:`distributed.Client` (``None``: run here, one after the other).
+    figures : write ``monte_carlo.png`` once the study is complete.
     on_result : called with ``(key, row)`` after each sample is stored.
     """
     if n_samples < 1:
@@ -194,7 +196,7 @@ def monte_carlo(
     rows = [dict(sample=k) | outcome.values[k] for k in keys if k in outcome.values]
     missing = outcome.missing(keys)
     status = "complete" if len(rows) == len(keys) else "partial"
-    files = _write_tables(out, rows, status)
+    files = _write_tables(out, rows, status, figures=figures)
     files.append(_write_status(out, status, keys, set(outcome.values), outcome.failed, rows))
     return MonteCarloOutcome(
         status=status,
@@ -224,11 +226,13 @@ def percentiles(rows: list[dict]) -> dict[str, dict[str, float]]:
     return out
 
 
-def _write_tables(out: Path, rows: list[dict], status: str) -> list[Path]:
+def _write_tables(out: Path, rows: list[dict], status: str, *, figures: bool = True) -> list[Path]:
     complete = [out / "monte_carlo.csv", out / "percentiles.csv", out / "monte_carlo.png"]
     # never leave an older complete table beside a partial study, nor a partial one beside it
     for path in [out / "monte_carlo_partial.csv"] if status == "complete" else complete:
         path.unlink(missing_ok=True)
+    if not figures:  # nor a figure of an earlier study beside these tables
+        (out / "monte_carlo.png").unlink(missing_ok=True)
     if not rows:
         return []
     header = list(rows[0])
@@ -244,10 +248,11 @@ def _write_tables(out: Path, rows: list[dict], status: str) -> list[Path]:
                 [[name] + [v[s] for s in stats] for name, v in pct.items()],
             )
         )
-        from hipocp.studies.plots import plot_monte_carlo, save
+        if figures:
+            from hipocp.studies.plots import plot_monte_carlo, save
 
-        save(plot_monte_carlo(rows, OUTPUTS), out / "monte_carlo.png")
-        files.append(out / "monte_carlo.png")
+            save(plot_monte_carlo(rows, OUTPUTS), out / "monte_carlo.png")
+            files.append(out / "monte_carlo.png")
     return files
 
 
