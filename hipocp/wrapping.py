@@ -5,6 +5,10 @@ the shortest path that does not enter the cylinder: the straight line when that 
 cylinder, otherwise a straight tangent line from :math:`P`, a helical arc on the surface and a
 straight tangent line to :math:`S`. :func:`wrap_segment` computes it and returns the part of the
 path that transmits the muscle's pull across the hip.
+
+:func:`helical_wrap` is the batched kernel (any number of segments at once, complex-step safe so
+that derivatives can be taken through it); :func:`wrap_path` and the OpenSim wrap objects
+(:mod:`hipocp.opensim.wraps`) build on it.
 """
 
 from __future__ import annotations
@@ -43,6 +47,76 @@ def _basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     e1 = np.cross(axis, helper)
     e1 /= np.linalg.norm(e1)
     return e1, np.cross(axis, e1)
+
+
+def _sqrt_sum(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm along the last axis without ``abs`` (complex-step safe)."""
+    return np.sqrt(np.sum(v * v, axis=-1))
+
+
+def helical_wrap(p, s, radius, sigma):
+    r"""Straight tangents and helical arc from ``p`` round a cylinder to ``s``, batched.
+
+    The cylinder's axis is the z axis of the frame ``p`` and ``s`` are given in; ``sigma`` is the
+    winding direction about it (+1 counter-clockwise, -1 clockwise). Every operation is
+    analytic (no ``abs``, branches taken on real parts), so a complex-step perturbation of the
+    inputs carries exact derivatives through.
+
+    Parameters
+    ----------
+    p, s : (..., 3) end points, outside the cylinder.
+    radius : cylinder radius, broadcastable to the batch shape.
+    sigma : +1 or -1, broadcastable to the batch shape.
+
+    Returns
+    -------
+    t_p, t_s : (..., 3) tangent points (where the path meets and leaves the surface).
+    arc : (...) length of the helical arc between them.
+    length : (...) length of the whole path ``|p t_p| + arc + |t_s s|``.
+
+    Notes
+    -----
+    With :math:`u` the unit radial direction of a point at distance :math:`d` from the axis,
+    its tangent point in the cross-section is :math:`r(\cos\beta\,u + \sigma\sin\beta\,
+    \hat z\times u)` with :math:`\cos\beta = r/d` (the arrival point at ``s`` uses
+    :math:`-\sigma`), and the tangent's projected length is :math:`\ell = \sqrt{d^2-r^2}`.
+    The arc angle :math:`\Delta\varphi \in [0, 2\pi)` is the angle from the first tangent
+    point to the second in the direction :math:`\sigma`. Unrolling the cylinder makes the
+    geodesic a straight line: with :math:`L = \ell_p + r\Delta\varphi + \ell_s` and
+    :math:`\Delta z = z_s - z_p` the axial coordinate changes in proportion to :math:`L`, the
+    length is :math:`\sqrt{L^2 + \Delta z^2}` and the arc :math:`r\Delta\varphi
+    \sqrt{1 + (\Delta z/L)^2}`.
+    """
+    p, s = np.asarray(p), np.asarray(s)
+    r = np.asarray(radius)
+    sigma = np.asarray(sigma)
+
+    def tangent(x, sign):
+        d2 = x[..., 0] ** 2 + x[..., 1] ** 2
+        d = np.sqrt(d2)
+        ell = np.sqrt(d2 - r * r)
+        ux, uy = x[..., 0] / d, x[..., 1] / d
+        cb, sb = r / d, sign * ell / d
+        # r (cos b u + sin b z x u), z x u = (-uy, ux)
+        return r * (cb * ux - sb * uy), r * (cb * uy + sb * ux), ell
+
+    tpx, tpy, ell_p = tangent(p, sigma)
+    tsx, tsy, ell_s = tangent(s, -sigma)
+    c = (tpx * tsx + tpy * tsy) / (r * r)
+    sn = sigma * (tpx * tsy - tpy * tsx) / (r * r)
+    # angle from t_p to t_s in direction sigma, in [0, 2 pi), by half-angle formulas
+    near = 2.0 * np.arctan(sn / (1.0 + np.where(np.real(c) >= 0, c, 0.0)))
+    far = np.pi + 2.0 * np.arctan(-sn / (1.0 - np.where(np.real(c) < 0, c, 0.0)))
+    dphi = np.where(np.real(c) >= 0, np.where(np.real(near) < 0, near + 2 * np.pi, near), far)
+    big_l = ell_p + r * dphi + ell_s
+    dz = s[..., 2] - p[..., 2]
+    slope = dz / big_l
+    zt_p = p[..., 2] + slope * ell_p
+    zt_s = p[..., 2] + slope * (ell_p + r * dphi)
+    t_p = np.stack([tpx, tpy, zt_p], axis=-1)
+    t_s = np.stack([tsx, tsy, zt_s], axis=-1)
+    stretch = np.sqrt(1.0 + slope * slope)
+    return t_p, t_s, r * dphi * stretch, big_l * stretch
 
 
 def wrap_path(p, s, *, centre, axis, radius, direction: int | None = None) -> WrapPath:
@@ -127,32 +201,20 @@ def wrap_path(p, s, *, centre, axis, radius, direction: int | None = None) -> Wr
         return straight
 
     e1, e2 = _basis(a)
-    alpha_p = np.arctan2(rho_p @ e2, rho_p @ e1)
-    alpha_s = np.arctan2(rho_s @ e2, rho_s @ e1)
-    beta_p, beta_s = np.arccos(r / d_p), np.arccos(r / d_s)
-    ell_p, ell_s = np.sqrt(d_p**2 - r**2), np.sqrt(d_s**2 - r**2)
+    frame = np.stack([e1, e2, a])  # rows: cylinder axes in the common frame
+    lp, ls = frame @ (p - c), frame @ (s - c)
     best = None
     for sigma in (1, -1) if direction is None else (direction,):
-        phi_p = alpha_p + sigma * beta_p
-        phi_s = alpha_s - sigma * beta_s
-        dphi = float(np.mod(sigma * (phi_s - phi_p), 2.0 * np.pi))
-        length = ell_p + r * dphi + ell_s
+        t_p, t_s, arc, length = helical_wrap(lp, ls, r, sigma)
         if best is None or length < best[0]:
-            best = (length, sigma, phi_p, phi_s, dphi)
-    big_l, sigma, phi_p, phi_s, dphi = best
-    dz = z_s - z_p
-    zt_p = z_p + dz * ell_p / big_l
-    zt_s = z_p + dz * (ell_p + r * dphi) / big_l
-
-    def surface(z: float, phi: float) -> np.ndarray:
-        return c + z * a + r * (np.cos(phi) * e1 + np.sin(phi) * e2)
-
+            best = (float(length), sigma, t_p, t_s, float(arc))
+    length, sigma, t_p, t_s, arc = best
     return WrapPath(
         True,
-        surface(zt_p, phi_p),
-        surface(zt_s, phi_s),
-        float(np.hypot(big_l, dz)),
-        dphi,
+        c + frame.T @ t_p,
+        c + frame.T @ t_s,
+        length,
+        arc / (r * np.hypot(1.0, (ls[2] - lp[2]) / (length**2 - (ls[2] - lp[2]) ** 2) ** 0.5)),
         sigma,
     )
 

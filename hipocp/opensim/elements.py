@@ -30,6 +30,7 @@ from hipocp.opensim.model import (
     Body,
     ConditionalPathPoint,
     Coordinate,
+    CoordinateCoupler,
     Frame,
     MovingPathPoint,
     Muscle,
@@ -42,6 +43,21 @@ from hipocp.opensim.model import (
 
 PATH_POINT_TYPES = ("PathPoint", "ConditionalPathPoint", "MovingPathPoint")
 WRAP_TYPES = ("WrapCylinder", "WrapEllipsoid", "WrapSphere", "WrapTorus")
+# the quadrant spellings OpenSim's WrapObject accepts, normalised
+QUADRANTS = {"all": "all", "ALL": "all", "All": "all", "Unassigned": "all"} | {
+    spelling: f"{sign}{axis}"
+    for axis in "xyz"
+    for sign in "+-"
+    for spelling in (
+        [f"{sign}{axis}", f"{sign}{axis.upper()}"]
+        + ([axis, axis.upper()] if sign == "+" else [])
+    )
+}
+WRAP_DIMENSIONS = {
+    "WrapCylinder": {"radius": 1, "length": 1},
+    "WrapSphere": {"radius": 1},
+    "WrapEllipsoid": {"dimensions": 3},
+}
 _EX, _EY, _EZ = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
 
 
@@ -190,6 +206,19 @@ class _Reader:
                 for key in ("radius", "length", "dimensions", "inner_radius", "outer_radius")
                 if w.find(key) is not None
             }
+            quadrant = self.text(w, "quadrant", "all", what=what)
+            if quadrant not in QUADRANTS:
+                raise self.fail(
+                    f"{what}: unknown quadrant {quadrant!r}; expected one of "
+                    f"{', '.join(sorted(set(QUADRANTS) - {'Unassigned'}))}"
+                )
+            for key, need in WRAP_DIMENSIONS.get(w.tag, {}).items():
+                values = dims.get(key)
+                if values is None or len(values) != need or min(values) < 0:
+                    raise self.fail(
+                        f"{what}: <{key}> must hold {need} non-negative number(s), got "
+                        f"{values if values is not None else 'nothing'}"
+                    )
             out.append(
                 WrapObject(
                     name=name,
@@ -199,12 +228,37 @@ class _Reader:
                     xyz_body_rotation=self.numbers(
                         w, "xyz_body_rotation", 3, what=what, default=(0, 0, 0)
                     ),
-                    quadrant=self.text(w, "quadrant", "all", what=what),
+                    quadrant=QUADRANTS[quadrant],
                     active=self.flag(w, "active", True, what=what),
                     dimensions=dims,
                 )
             )
         return out
+
+    def coupler(self, el: ET.Element, v4: bool) -> CoordinateCoupler | None:
+        """A CoordinateCouplerConstraint, or None when it is not enforced."""
+        name = el.get("name", "")
+        what = f"CoordinateCouplerConstraint {name!r}"
+        if v4 or el.find("isEnforced") is not None:
+            enforced = self.flag(el, "isEnforced", True, what=what)
+        else:
+            enforced = not self.flag(el, "isDisabled", False, what=what)
+        if not enforced:
+            return None
+        if el.find("coupled_coordinates_function") is None:
+            raise self.fail(f"{what}: missing <coupled_coordinates_function>")
+        function = self.function_in(el, "coupled_coordinates_function", what=what)
+        independent = self.text(el, "independent_coordinate_names", what=what).split()
+        dependent = self.text(el, "dependent_coordinate_name", what=what)
+        if len(independent) != 1:
+            raise self.fail(
+                f"{what}: {len(independent)} independent coordinates {independent}; only a "
+                "function of one coordinate is supported"
+            )
+        for c in (*independent, dependent):
+            self.coordinate_ref(c, what=what)
+        scale = self.number(el, "scale_factor", what=what, default=1.0)
+        return CoordinateCoupler(name, dependent, independent[0], function, scale)
 
     def coordinate(self, el: ET.Element, joint: str, motion_type: str) -> Coordinate:
         name = el.get("name", "")
@@ -324,6 +378,14 @@ class _Reader:
                 raise self.fail(f"{wwhat}: element type {w.tag} is not supported")
             obj = self.text(w, "wrap_object", what=wwhat)
             rng = self.numbers(w, "range", 2, what=wwhat, default=(-1, -1))
+            first = 1 if rng[0] < 1 else int(rng[0])
+            last = len(points) if rng[1] < 1 else int(rng[1])
+            if rng[0] > len(points) or rng[1] > len(points) or first >= last:
+                raise self.fail(
+                    f"{wwhat} (wrap object {obj!r}): range {int(rng[0])} {int(rng[1])} is "
+                    f"outside the path of {len(points)} points (1-based point numbers, -1 for "
+                    "the first or last point, first before last)"
+                )
             wraps.append(
                 PathWrap(
                     obj, self.text(w, "method", "hybrid", what=wwhat), (int(rng[0]), int(rng[1]))

@@ -24,6 +24,10 @@ class Constant:
     def __call__(self, x: float) -> float:
         return self.value
 
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """Vectorised (complex-step safe) evaluation."""
+        return np.full_like(x, self.value)
+
     @property
     def is_constant(self) -> bool:
         return True
@@ -39,6 +43,10 @@ class LinearFunction:
     def __call__(self, x: float) -> float:
         return self.slope * x + self.intercept
 
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """Vectorised (complex-step safe) evaluation."""
+        return self.slope * x + self.intercept
+
     @property
     def is_constant(self) -> bool:
         return self.slope == 0.0
@@ -52,6 +60,13 @@ class PolynomialFunction:
 
     def __call__(self, x: float) -> float:
         value = 0.0
+        for c in self.coefficients:
+            value = value * x + c
+        return value
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """Vectorised (complex-step safe) evaluation."""
+        value = np.zeros_like(x)
         for c in self.coefficients:
             value = value * x + c
         return value
@@ -88,6 +103,13 @@ class PiecewiseLinearFunction:
         xs, ys = self.x, self.y
         k = min(max(bisect.bisect_right(xs, x) - 1, 0), len(xs) - 2)
         return ys[k] + (x - xs[k]) * (ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k])
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """Vectorised (complex-step safe) evaluation; the piece is chosen by the real part."""
+        xs, ys = np.array(self.x), np.array(self.y)
+        k = np.clip(np.searchsorted(xs, np.real(x), side="right") - 1, 0, len(xs) - 2)
+        slope = np.diff(ys) / np.diff(xs)
+        return ys[k] + (x - xs[k]) * slope[k]
 
     @property
     def is_constant(self) -> bool:
@@ -161,6 +183,21 @@ class _CubicSpline:
         t = x - xs[k]
         return ys[k] + t * (b[k] + t * (c[k] + t * d[k]))
 
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """Vectorised (complex-step safe) evaluation; the piece is chosen by the real part.
+
+        Outside the knots the end tangents continue, as in :meth:`__call__`.
+        """
+        xs, ys = np.array(self.x), np.array(self.y)
+        b, c, d = (np.array(v) for v in self._coefficients)
+        xr = np.real(x)
+        k = np.clip(np.searchsorted(xs, xr, side="right") - 1, 0, len(xs) - 1)
+        t = x - xs[k]
+        inside = ys[k] + t * (b[k] + t * (c[k] + t * d[k]))
+        below = ys[0] + (x - xs[0]) * b[0]
+        above = ys[-1] + (x - xs[-1]) * b[-1]
+        return np.where(xr <= xs[0], below, np.where(xr >= xs[-1], above, inside))
+
     @property
     def is_constant(self) -> bool:
         return len(set(self.y)) == 1
@@ -191,6 +228,10 @@ class MultiplierFunction:
 
     def __call__(self, x: float) -> float:
         return self.scale * self.function(x)
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """Vectorised (complex-step safe) evaluation."""
+        return self.scale * self.function.values(x)
 
     @property
     def is_constant(self) -> bool:

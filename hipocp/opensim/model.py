@@ -195,10 +195,13 @@ class MovingPathPoint(PathPoint):
 
 @dataclass(frozen=True)
 class WrapObject:
-    """A wrap object fixed in ``body`` (recorded; wrapping is not computed).
+    """A wrap object fixed in ``body``; :mod:`hipocp.opensim.wraps` computes the wrapping.
 
     ``dimensions``: ``radius``/``length`` (WrapCylinder), ``radius`` (WrapSphere),
     ``dimensions`` (WrapEllipsoid), ``inner_radius``/``outer_radius`` (WrapTorus), metres.
+    ``translation`` and ``xyz_body_rotation`` (body-fixed X-Y-Z, rad) place the wrap object's
+    frame in its body. ``quadrant`` is normalised to ``"all"`` or a signed axis (``"+x"``,
+    ``"-y"``, ...).
     """
 
     name: str
@@ -213,7 +216,11 @@ class WrapObject:
 
 @dataclass(frozen=True)
 class PathWrap:
-    """A muscle's use of a wrap object (``method``: hybrid, midpoint, axial)."""
+    """A muscle's use of a wrap object (``method``: hybrid, midpoint, axial).
+
+    ``range``: first and last path point (1-based, of all path points, active or not) whose
+    segments may wrap; a value below 1 means the first (or last) point.
+    """
 
     wrap_object: str
     method: str
@@ -231,7 +238,7 @@ class Muscle:
     optimal_fiber_length, tendon_slack_length : m.
     pennation_angle_at_optimal : rad.
     path : path points from origin to insertion, conditional and moving points included.
-    wraps : the PathWrap entries (not computed).
+    wraps : the PathWrap entries, in PathWrapSet order.
     applies_force : OpenSim's ``appliesForce`` (``not isDisabled`` in OpenSim 3).
     """
 
@@ -252,6 +259,17 @@ class Muscle:
 
 
 @dataclass(frozen=True)
+class CoordinateCoupler:
+    """A CoordinateCouplerConstraint: ``dependent = scale * function(independent)``."""
+
+    name: str
+    dependent: str
+    independent: str
+    function: OsimFunction
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
 class Marker:
     """A model marker at ``location`` (m) in ``body``'s frame."""
 
@@ -265,7 +283,8 @@ class OsimModel:
     """An OpenSim model as data. Bodies, joints (parents before children), coordinates, muscles.
 
     ``other_forces`` and ``constraints`` list ``(class, name)`` of the ForceSet and
-    ConstraintSet entries that are read only to be skipped.
+    ConstraintSet entries; ``couplers`` are the enforced CoordinateCouplerConstraints, which
+    the geometry resolves (the other constraints are only recorded).
     """
 
     path: Path
@@ -281,6 +300,7 @@ class OsimModel:
     markers: dict[str, Marker] = field(default_factory=dict)
     other_forces: tuple[tuple[str, str], ...] = ()
     constraints: tuple[tuple[str, str], ...] = ()
+    couplers: tuple[CoordinateCoupler, ...] = ()
 
     @property
     def body_names(self) -> list[str]:
@@ -332,8 +352,7 @@ class OsimModel:
             if any(b in distal for b in m.bodies) and any(b not in distal for b in m.bodies)
         ]
 
-    def unsupported_wrapping(self) -> dict[str, tuple[str, ...]]:
-        """Muscle name -> the wrap objects of its PathWraps, which the path computation ignores."""
-        return {
-            m.name: tuple(w.wrap_object for w in m.wraps) for m in self.muscles.values() if m.wraps
-        }
+    @property
+    def dependent_coordinates(self) -> dict[str, CoordinateCoupler]:
+        """Dependent coordinate name -> the coupler that sets it."""
+        return {c.dependent: c for c in self.couplers}

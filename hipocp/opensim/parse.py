@@ -252,7 +252,8 @@ def read_osim(path) -> OsimModel:
         for w in m.wraps:
             if w.wrap_object not in wraps:
                 raise rd.fail(
-                    f"muscle {m.name!r}: PathWrap names unknown wrap object {w.wrap_object!r}"
+                    f"muscle {m.name!r}: PathWrap names wrap object {w.wrap_object!r}, which is "
+                    f"not on any body (wrap objects of the model: {sorted(wraps)})"
                 )
     markers: dict[str, Marker] = {}
     marker_set = model_el.find("MarkerSet/objects")
@@ -269,9 +270,18 @@ def read_osim(path) -> OsimModel:
         location = frame.to_body(rd.numbers(mk, "location", 3, what=what))
         markers[name] = Marker(name, frame.body, tuple(location.tolist()))
     constraint_set = model_el.find("ConstraintSet/objects")
-    constraints = tuple(
-        (c.tag, c.get("name", "")) for c in (constraint_set if constraint_set is not None else ())
+    constraint_els = list(constraint_set) if constraint_set is not None else []
+    constraints = tuple((c.tag, c.get("name", "")) for c in constraint_els)
+    couplers = tuple(
+        cc
+        for c in constraint_els
+        if c.tag == "CoordinateCouplerConstraint"
+        for cc in [rd.coupler(c, v4)]
+        if cc is not None
     )
+    twice = sorted({c.dependent for c in couplers if [d.dependent for d in couplers].count(c.dependent) > 1})
+    if twice:
+        raise rd.fail(f"coordinates {twice} are the dependent of more than one coupler")
     return OsimModel(
         path=path,
         name=model_el.get("name", ""),
@@ -286,6 +296,7 @@ def read_osim(path) -> OsimModel:
         markers=markers,
         other_forces=tuple(others),
         constraints=constraints,
+        couplers=couplers,
     )
 
 

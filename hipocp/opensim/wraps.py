@@ -1,0 +1,139 @@
+r"""OpenSim's wrap objects: when a path segment wraps, and its shortest path over the surface.
+
+Batched over path segments and complex-step safe (decisions on real parts, analytic
+arithmetic), so that :mod:`hipocp.opensim.geometry` differentiates lengths through them.
+Points are given in the wrap object's own frame (OpenSim's ``translation`` and
+``xyz_body_rotation`` on its body).
+
+``WrapCylinder`` follows OpenSim's ``WrapCylinder::wrapLine``:
+
+* *inside*: an end point closer to the (infinite) axis than the radius: no wrap (OpenSim's
+  ``insideRadius``; the path stays straight through the cylinder).
+* *unconstrained* (``quadrant`` ``all``): the segment wraps only when the infinite line through
+  its ends passes closer to the axis than the radius at a point strictly between the ends
+  (``mandatoryWrap``), the shorter way round.
+* *constrained* (``+x``, ``-x``, ``+y``, ``-y``; the path must pass on that side): when an end
+  lies on the active side the segment wraps if the line cuts the cylinder, or if the ends lie on
+  opposite sides while the line's point nearest the axis is on the inactive side; when neither end
+  is on the active side it always wraps (round the active side). The winding direction is the
+  one whose tangent points lie on the active side, chosen as OpenSim chooses among its four
+  tangent-point candidates.
+* *finite length*: no wrap when both tangent points lie beyond ``length / 2`` along the axis.
+
+The wrapped segment is the geodesic: straight tangents and a helix
+(:func:`hipocp.wrapping.helical_wrap`). OpenSim approximates the helix's axial placement (a
+plane through the two ends and an apex, refined to within 0.1 degree of tangency when a path has
+more than one wrap); the geodesic is what those iterations converge to.
+
+``WrapEllipsoid``, ``WrapSphere`` and ``WrapTorus`` are refused by
+:func:`check_supported` with an error naming the muscle and the wrap object.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hipocp.opensim.model import WrapObject
+from hipocp.wrapping import helical_wrap
+
+NO_WRAP, WRAPPED, MANDATORY, INSIDE = 0, 1, 2, -1
+SUPPORTED = ("WrapCylinder",)
+
+
+def check_supported(obj: WrapObject, muscle: str, source) -> None:
+    """Raise a ValueError when ``obj`` is a wrap object type whose wrapping is not computed."""
+    if obj.kind not in SUPPORTED:
+        raise ValueError(
+            f"{source}: muscle {muscle!r} wraps over {obj.kind} {obj.name!r} (on body "
+            f"{obj.body!r}); only {', '.join(SUPPORTED)} wrapping is computed. Remove the "
+            "PathWrap or replace the wrap object with a cylinder"
+        )
+
+
+def _sign(x: np.ndarray) -> np.ndarray:
+    """OpenSim's DSIGN on the real part: +1 for x >= 0, else -1."""
+    return np.where(np.real(x) >= 0.0, 1, -1)
+
+
+def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
+    """Wrap the segments ``a -> b`` (``(..., 3)``, wrap frame) over the cylinder ``obj``.
+
+    Returns
+    -------
+    code : (...) int: NO_WRAP, WRAPPED, MANDATORY or INSIDE (see the module notes).
+    t_a, t_b : (..., 3) tangent points (meaningful where code > 0), wrap frame.
+    arc : (...) length of the helical arc between them.
+    """
+    r = float(obj.dimensions["radius"][0])
+    half = 0.5 * float(obj.dimensions["length"][0])
+    ar, br = np.real(a), np.real(b)
+    inside = (ar[..., 0] ** 2 + ar[..., 1] ** 2 < r * r) | (br[..., 0] ** 2 + br[..., 1] ** 2 < r * r)
+
+    # the line's point nearest the axis: radial part rho(t) = rho_a + t (rho_b - rho_a)
+    step = br[..., :2] - ar[..., :2]
+    denom = np.sum(step * step, axis=-1)
+    t_near = np.where(denom > 0, -np.sum(ar[..., :2] * step, axis=-1) / np.where(denom > 0, denom, 1), 0.5)
+    near = ar + t_near[..., None] * (br - ar)
+    cuts = (near[..., 0] ** 2 + near[..., 1] ** 2 < r * r) & (t_near > 0.0) & (t_near < 1.0)
+
+    # tangent-point candidates (OpenSim's r1a, r1b at a; r2a, r2b at b): "a" at +beta
+    def candidates(x):
+        d = np.hypot(x[..., 0], x[..., 1])
+        alpha = np.arctan2(x[..., 1], x[..., 0])
+        beta = np.arccos(np.clip(r / np.where(d > 0, d, r), -1, 1))
+        return alpha + beta, alpha - beta
+
+    a_plus, a_minus = candidates(ar)
+    b_plus, b_minus = candidates(br)
+
+    if obj.quadrant == "all":
+        code = np.where(cuts, MANDATORY, NO_WRAP)
+        # the shorter way round
+        lengths = [helical_wrap(a, b, r, sg)[3] for sg in (1.0, -1.0)]
+        sigma = np.where(np.real(lengths[0]) <= np.real(lengths[1]), 1.0, -1.0)
+    else:
+        axis = "xyz".index(obj.quadrant[1])
+        sign = 1 if obj.quadrant[0] == "+" else -1
+
+        def active(angle, z):
+            # the candidate's coordinate along the quadrant axis (z: the end's own)
+            comp = {0: r * np.cos(angle), 1: r * np.sin(angle)}.get(axis, z)
+            return _sign(comp) == sign
+
+        end_active = (_sign(ar[..., axis]) == sign) | (_sign(br[..., axis]) == sign)
+        opposite = _sign(ar[..., axis]) != _sign(br[..., axis])
+        wrong_side = _sign(near[..., axis]) != sign
+        code = np.where(
+            end_active,
+            np.where(cuts, MANDATORY, np.where(opposite & wrong_side, WRAPPED, NO_WRAP)),
+            WRAPPED,
+        )
+        s1a, s1b = active(a_plus, ar[..., 2]), active(a_minus, ar[..., 2])
+        s2a, s2b = active(b_plus, br[..., 2]), active(b_minus, br[..., 2])
+        # angles between the radial directions of the pairs (r1a, r2b) and (r1b, r2a)
+        sep_ccw = np.abs(np.angle(np.exp(1j * (a_plus - b_minus))))
+        sep_cw = np.abs(np.angle(np.exp(1j * (a_minus - b_plus))))
+        ccw = np.where(
+            s1a & s1b,
+            ~s2a,
+            np.where(
+                s1a,
+                True,
+                np.where(s1b, False, np.where(s2a, False, np.where(s2b, True, sep_ccw > sep_cw))),
+            ),
+        )
+        sigma = np.where(ccw, 1.0, -1.0)
+    code = np.where(inside, INSIDE, code)
+    safe_a = np.where((code > 0)[..., None], a, np.array([2.0 * r, 0.0, 0.0]))
+    safe_b = np.where((code > 0)[..., None], b, np.array([0.0, 2.0 * r, 0.0]))
+    t_a, t_b, arc, _ = helical_wrap(safe_a, safe_b, r, sigma)
+    beyond = (np.abs(np.real(t_a[..., 2])) > half) & (np.abs(np.real(t_b[..., 2])) > half)
+    code = np.where((code > 0) & beyond, NO_WRAP, code)
+    return code, t_a, t_b, arc
+
+
+def wrap_segments(obj: WrapObject, a: np.ndarray, b: np.ndarray):
+    """Dispatch on the wrap object's type (see :func:`cylinder`)."""
+    if obj.kind == "WrapCylinder":
+        return cylinder(obj, a, b)
+    raise ValueError(f"wrap object {obj.name!r}: {obj.kind} wrapping is not computed")
