@@ -5,6 +5,7 @@ Uses OpenSim's gait2392 tutorial (subject01 walk 1) from the shared reference da
 
 from __future__ import annotations
 
+import logging
 import re
 import shutil
 import xml.etree.ElementTree as ET
@@ -114,7 +115,7 @@ def test_stance_that_never_reaches_the_threshold(shared_data):
         )
 
 
-def test_kinematics_missing_a_coordinate(shared_data, tmp_path):
+def test_kinematics_missing_a_coordinate(shared_data, tmp_path, caplog):
     model, kin, d = _paths(shared_data)
     lines = kin.read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader") + 1
@@ -130,10 +131,19 @@ def test_kinematics_missing_a_coordinate(shared_data, tmp_path):
     body = [re.sub(r"nColumns=\d+", f"nColumns={len(header) - 1}", line) for line in lines[:start]]
     bad = tmp_path / "no_knee.mot"
     bad.write_text("\n".join(body + cut) + "\n")
-    with pytest.raises(ValueError, match=r"no_knee.mot: .*knee_angle_r"):
-        opensim_stance(
-            model, bad, d / "foot_floor_loads.xml", grf_path=d / "subject01_walk1_grf.mot"
+    # as OpenSim: the coordinate stays at its default value, with one warning naming it
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        _, stance, _ = opensim_stance(
+            model,
+            bad,
+            d / "foot_floor_loads.xml",
+            grf_path=d / "subject01_walk1_grf.mot",
+            n_instants=5,
         )
+    notes = [r.getMessage() for r in caplog.records if "default values" in r.getMessage()]
+    assert len(notes) == 1
+    assert "no_knee.mot" in notes[0] and notes[0].endswith(": knee_angle_r")
+    assert len(stance.loads) == 5
 
 
 def test_model_without_hip_crossing_muscles(shared_data, tmp_path):

@@ -290,7 +290,7 @@ def test_wrapping_is_recorded_and_reported(tmp_path):
     cyl = model.wrap_objects["cyl"]
     assert (cyl.kind, cyl.body, cyl.quadrant) == ("WrapCylinder", "link", "-x")
     assert cyl.dimensions == {"radius": (0.05,), "length": (0.2,)}
-    assert model.unsupported_wrapping() == {"m": ("cyl",)}
+    assert [w.wrap_object for w in model.muscle("m").wraps] == ["cyl"]
 
 
 def test_unsupported_joint_type(tmp_path):
@@ -393,7 +393,7 @@ def test_hip_crossing_muscles(subject01):
     assert [n[:-2] for n in right] == [n[:-2] for n in left]
     assert {"glut_med1_r", "iliacus_r", "psoas_r", "rect_fem_r", "bifemlh_r"} <= set(right)
     assert "bifemsh_r" not in right and "vas_lat_r" not in right
-    assert subject01.unsupported_wrapping() == {}  # this file's muscles have no PathWrap
+    assert not any(m.wraps for m in subject01.muscles.values())  # no PathWrap in this file
 
 
 def test_default_pose_chains_the_joint_offsets(subject01):

@@ -49,8 +49,7 @@ QUADRANTS = {"all": "all", "ALL": "all", "All": "all", "Unassigned": "all"} | {
     for axis in "xyz"
     for sign in "+-"
     for spelling in (
-        [f"{sign}{axis}", f"{sign}{axis.upper()}"]
-        + ([axis, axis.upper()] if sign == "+" else [])
+        [f"{sign}{axis}", f"{sign}{axis.upper()}"] + ([axis, axis.upper()] if sign == "+" else [])
     )
 }
 WRAP_DIMENSIONS = {

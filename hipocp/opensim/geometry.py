@@ -236,7 +236,9 @@ def _insert(nodes: Nodes, at: np.ndarray, x1, x2, body: int, w: int, arc) -> Nod
     moved = nodes.take(src)
     first, second = (j == a + 1), (j == a + 2)
     new = first | second
-    moved.x = np.where(first[..., None], x1[:, None, :], np.where(second[..., None], x2[:, None, :], moved.x))
+    moved.x = np.where(
+        first[..., None], x1[:, None, :], np.where(second[..., None], x2[:, None, :], moved.x)
+    )
     moved.body = np.where(new, body, moved.body)
     moved.wrap = np.where(new, w, moved.wrap)
     moved.point = np.where(new, -1, moved.point)
@@ -257,7 +259,10 @@ class _Path:
             check_supported(obj, name, model.path)
         n_pts = len(m.path)
         self.ranges = [
-            (0 if w.range[0] < 1 else w.range[0] - 1, n_pts - 1 if w.range[1] < 1 else w.range[1] - 1)
+            (
+                0 if w.range[0] < 1 else w.range[0] - 1,
+                n_pts - 1 if w.range[1] < 1 else w.range[1] - 1,
+            )
             for w in m.wraps
         ]
         self.n_max = n_pts + 2 * len(self.wraps)
@@ -288,7 +293,9 @@ class _Path:
         b, n_pts = active.shape
         order = np.argsort(~active, axis=1, kind="stable")
         pad = self.n_max - n_pts
-        xx = np.concatenate([np.take_along_axis(x, order[..., None], axis=1), np.zeros((b, pad, 3), x.dtype)], 1)
+        xx = np.concatenate(
+            [np.take_along_axis(x, order[..., None], axis=1), np.zeros((b, pad, 3), x.dtype)], 1
+        )
         point = np.concatenate([order, -np.ones((b, pad), int)], 1)
         body_of = np.array([self.bodies.index(p.body) for p in self.muscle.path])
         body = np.concatenate([body_of[order], -np.ones((b, pad), int)], 1)
@@ -301,7 +308,9 @@ class _Path:
             active.sum(axis=1),
         )
 
-    def apply_wrap(self, nodes: Nodes, k: int, active: np.ndarray, frame) -> tuple[Nodes, np.ndarray]:
+    def apply_wrap(
+        self, nodes: Nodes, k: int, active: np.ndarray, frame
+    ) -> tuple[Nodes, np.ndarray]:
         """One PathWrap (index ``k``) on the current path, in every row; returns the new nodes and
         OpenSim's result code for the wrap (that of the segment taken, or of the last tried)."""
         obj = self.wraps[k]
@@ -465,8 +474,12 @@ def path_geometry(
         for k in range(k_n):
             arms[:, i, k] = -np.imag(length[(k + 1) * f : (k + 2) * f]) / STEP / scale[:, k]
         nodes_out[name] = Nodes(
-            np.real(nodes.x[:f]), nodes.body[:f], nodes.wrap[:f], nodes.point[:f],
-            np.real(nodes.arc[:f]), nodes.n[:f],
+            np.real(nodes.x[:f]),
+            nodes.body[:f],
+            nodes.wrap[:f],
+            nodes.point[:f],
+            np.real(nodes.arc[:f]),
+            nodes.n[:f],
         )
         if warn_inside and path.wraps:
             _warn_inside(model, path, nodes_out[name], frames, f)

@@ -24,10 +24,14 @@ Semantics follow OpenSim (and Simbody, which it builds on):
   translations).
 * A ConditionalPathPoint is active when its coordinate lies in ``[range0 - 1e-5,
   range1 + 1e-5]``; a MovingPathPoint's location is ``(fx(qx), fy(qy), fz(qz))``.
-* Moment arm ``r = -dL/dq`` (central differences), OpenSim's sign convention.
+* Moment arm ``r = -dL/dq`` (complex step), OpenSim's sign convention.
+* A CoordinateCouplerConstraint's dependent coordinate follows its independent one.
 
-Not modelled: path wrapping (recorded; :meth:`OsimModel.unsupported_wrapping` lists the
-muscles affected), kinematic constraints (recorded in :attr:`OsimModel.constraints`; the
+Path wrapping (WrapCylinder) and the batched versions of all of this, over many frames at once,
+are in :mod:`hipocp.opensim.geometry`; :func:`path_lengths` and :func:`moment_arms` use it,
+:func:`muscle_path` and :func:`path_length` give the path points without wrapping.
+
+Not modelled: constraints other than couplers (recorded in :attr:`OsimModel.constraints`; the
 coordinates given must already satisfy them, as inverse-kinematics output does), coordinate
 clamping, and functions of more than one coordinate.
 
@@ -151,12 +155,15 @@ def check_coordinates(model: OsimModel, coords: Mapping[str, float]) -> None:
 
 
 def coordinate_values(model: OsimModel, coords: Mapping[str, float] | None) -> dict[str, float]:
-    """Every coordinate's value: from ``coords`` (SI) where given, else the model's default."""
+    """Every coordinate's value: from ``coords`` (SI) where given, else the model's default;
+    a CoordinateCouplerConstraint's dependent coordinate follows its independent one."""
     q = {c.name: c.default_value for c in model.coordinates.values()}
     if coords:
         for k, v in coords.items():
             if k in q:
                 q[k] = float(v)
+    for c in model.couplers:
+        q[c.dependent] = c.scale * c.function(q[c.independent])
     return q
 
 
@@ -237,7 +244,7 @@ def muscle_path(
 
     Conditional points outside their range are left out; moving points are evaluated at the
     coordinate values ``coords`` (SI, defaults where missing), which must be those of ``poses``.
-    Wrapping is not computed.
+    Wrapping is not applied here (see :mod:`hipocp.opensim.geometry`).
     """
     m = model.muscle(muscle_name)
     q = coordinate_values(model, coords)
@@ -264,17 +271,20 @@ def path_length(
     poses: Mapping[str, Pose],
     coords: Mapping[str, float] | None = None,
 ) -> float:
-    """Length (m) of the polyline through the muscle's active path points (no wrapping)."""
+    """Length (m) of the polyline through the muscle's active path points (no wrapping; see
+    :func:`path_lengths` for the wrapped length)."""
     return _length(muscle_path(model, muscle_name, poses, coords))
 
 
 def path_lengths(
     model: OsimModel, muscle_names: Iterable[str], coords: Mapping[str, float] | None = None
 ) -> np.ndarray:
-    """Lengths (m) of several muscles at one set of coordinate values."""
-    q = coordinate_values(model, coords)
-    poses = body_poses(model, q)
-    return np.array([_length(_active_points(model.muscle(n), poses, q)) for n in muscle_names])
+    """Lengths (m) of several muscles at one set of coordinate values, wrapping included
+    (:func:`hipocp.opensim.geometry.path_geometry`)."""
+    from hipocp.opensim.geometry import path_geometry
+
+    q = {k: np.array([v]) for k, v in coordinate_values(model, coords).items()}
+    return path_geometry(model, q, list(muscle_names)).lengths_m[0]
 
 
 def moment_arms(
@@ -282,9 +292,9 @@ def moment_arms(
     muscle_names: Iterable[str],
     coords: Mapping[str, float] | None,
     coordinate_names: Iterable[str],
-    h: float = 1e-6,
 ) -> np.ndarray:
-    """Moment arms ``-dL/dq`` (m for rotational coordinates), by central differences.
+    """Moment arms ``-dL/dq`` (m for rotational coordinates), wrapping included, by complex step
+    (:func:`hipocp.opensim.geometry.path_geometry`).
 
     Returns
     -------
@@ -299,13 +309,7 @@ def moment_arms(
         raise ValueError(f"{model.path}: unknown coordinates {unknown}")
     for n in muscle_names:
         model.muscle(n)
-    q0 = coordinate_values(model, coords)
-    out = np.empty((len(muscle_names), len(coordinate_names)))
-    for k, c in enumerate(coordinate_names):
-        lengths = []
-        for step in (h, -h):
-            q = dict(q0)
-            q[c] += step
-            lengths.append(path_lengths(model, muscle_names, q))
-        out[:, k] = -(lengths[0] - lengths[1]) / (2.0 * h)
-    return out
+    from hipocp.opensim.geometry import path_geometry
+
+    q = {k: np.array([v]) for k, v in coordinate_values(model, coords).items()}
+    return path_geometry(model, q, muscle_names, coordinate_names).moment_arms_m[0]

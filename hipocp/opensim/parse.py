@@ -279,7 +279,9 @@ def read_osim(path) -> OsimModel:
         for cc in [rd.coupler(c, v4)]
         if cc is not None
     )
-    twice = sorted({c.dependent for c in couplers if [d.dependent for d in couplers].count(c.dependent) > 1})
+    twice = sorted(
+        {c.dependent for c in couplers if [d.dependent for d in couplers].count(c.dependent) > 1}
+    )
     if twice:
         raise rd.fail(f"coordinates {twice} are the dependent of more than one coupler")
     return OsimModel(

@@ -44,14 +44,12 @@ from scipy.interpolate import CubicSpline
 
 from hipocp.model import MuscleSet
 from hipocp.opensim.files import external_force_columns, read_external_loads, read_storage
+from hipocp.opensim.geometry import body_transforms, path_geometry, resolve_coordinates
 from hipocp.opensim.kinematics import (
     OsimModel,
     body_poses,
-    check_coordinates,
+    coordinate_values,
     coordinates_from_storage,
-    moment_arms,
-    muscle_path,
-    path_lengths,
     read_osim,
     segment_com,
 )
@@ -211,10 +209,11 @@ def opensim_stance(
 
     kin = read_storage(kinematics_path, require_in_degrees=True)
     q_all = coordinates_from_storage(osim, kin)
-    try:
-        check_coordinates(osim, {k: 0.0 for k in q_all})
-    except ValueError as err:
-        raise ValueError(f"{kinematics_path}: {err}") from None
+    if not q_all:
+        raise ValueError(
+            f"{kinematics_path}: no column is a coordinate of {model_path.name} "
+            f"(coordinates: {osim.coordinate_names})"
+        )
 
     forces = read_external_loads(external_loads_path)
     force = _external_force(osim, forces, leg, side, external_loads_path)
@@ -245,7 +244,7 @@ def opensim_stance(
     spline = CubicSpline(kin.time_s, q_filtered, axis=0)
 
     def coords_at(t):
-        return dict(zip(names, spline(t), strict=True))
+        return coordinate_values(osim, dict(zip(names, spline(t), strict=True)))
 
     def at(t, tt, values):
         return np.array([np.interp(t, tt, v) for v in values.T])
@@ -269,26 +268,25 @@ def opensim_stance(
     else:
         leg_muscles, extra = [], ()
     muscles = hip_muscles + leg_muscles
-    ignored = {m: w for m, w in osim.unsupported_wrapping().items() if m in muscles}
-    for name, wraps in ignored.items():
-        log.warning(
-            "%s: muscle %s wraps over %s; wrapping is not computed, its path is the straight "
-            "line through its path points (moment arms may be off where the wrap is active)",
-            model_path,
-            name,
-            ", ".join(wraps),
-        )
+    # the geometry of every frame at once: coordinates as OpenSim resolves them, wrapped
+    # paths, lengths and moment arms about the extra coordinates
+    q_frames = resolve_coordinates(
+        osim, dict(zip(names, spline(times).T, strict=True)), source=kinematics_path
+    )
+    geometry = path_geometry(osim, q_frames, muscles, extra, source=kinematics_path)
+    frame_poses = body_transforms(osim, q_frames)
+    crossing = {name: _crossing_nodes(geometry, name, leg) for name in hip_muscles}
     crosses_hip = np.array([m in hip_muscles for m in muscles])
     f0 = np.array([osim.muscle(m).max_isometric_force for m in muscles])
     shape = _shape_factors(model_path)
     leg_mass = sum(osim.bodies[b].mass for b in leg)
 
     loads = []
-    for t in times:
-        coords = coords_at(t)
+    for i_t, t in enumerate(times):
+        coords = {c: float(v[i_t]) for c, v in q_frames.items()}
         g = at(t, grf_store.time_s, grf_filtered)
         f_g, p_g, m_g = g[:3], g[3:6], g[6:9]
-        poses = body_poses(osim, coords)
+        poses = {b: (r[i_t], p[i_t]) for b, (r, p) in frame_poses.items()}
         r_pelvis_body, o_pelvis_body = poses[pelvis_body]
         r_p = r_pelvis_body @ hip_joint.parent.rotation
         hjc = r_pelvis_body @ hip_joint.parent.translation + o_pelvis_body
@@ -304,15 +302,14 @@ def opensim_stance(
 
         pelvis_pts, leg_pts = np.zeros((3, len(muscles))), np.zeros((3, len(muscles)))
         for j, name in enumerate(hip_muscles):
-            path = muscle_path(osim, name, poses, coords)
-            i = next(i for i, (body, _) in enumerate(path) if body in leg)
-            pelvis_pts[:, j] = to_pelvis(path[i - 1][1])
-            leg_pts[:, j] = to_pelvis(path[i][1])
+            proximal, distal = crossing[name]
+            pelvis_pts[:, j] = to_pelvis(proximal[i_t])
+            leg_pts[:, j] = to_pelvis(distal[i_t])
         com = sum(osim.bodies[b].mass * segment_com(osim, b, poses) for b in leg) / leg_mass
         gravity = np.array([0.0, -GRAVITY_M_S2 * leg_mass, 0.0])
         f_max = f0.copy()
         if muscle_physiology:
-            f_max = f0 * _active_fraction(osim, muscles, coords, shape)
+            f_max = f0 * _active_fraction(osim, muscles, geometry.lengths_m[i_t], shape)
         f_in = m_couple = None
         applied = [(force.applied_to_body, p_g, f_g, m_g)]
         applied += [
@@ -334,7 +331,7 @@ def opensim_stance(
             ]
         extra_arms = extra_loads = None
         if extra:
-            extra_arms = moment_arms(osim, muscles, coords, list(extra)).T
+            extra_arms = geometry.moment_arms_m[i_t].T
             extra_loads = _generalised_loads(osim, coords, extra, applied)
         hip = np.array(
             [coords.get(f"hip_{a}_{side}", np.nan) for a in ("flexion", "adduction", "rotation")]
@@ -392,9 +389,22 @@ def opensim_stance(
     return muscle_set, stance, info
 
 
-def _active_fraction(osim: OsimModel, muscles, coords, shape) -> np.ndarray:
+def _crossing_nodes(geometry, name: str, leg: set[str]) -> tuple[np.ndarray, np.ndarray]:
+    """The hip-crossing segment of a muscle's (wrapped) path in every frame: the last node
+    proximal to the leg and the first node on the leg, ``(F, 3)`` each in ground. A tangent
+    point belongs to its wrap object's body (the leg receives the tension along this segment)."""
+    nodes = geometry.nodes[name]
+    on_leg = np.isin(nodes.body, [geometry.bodies.index(b) for b in leg])
+    on_leg &= np.arange(nodes.body.shape[1])[None, :] < nodes.n[:, None]
+    first = np.argmax(on_leg, axis=1)
+    if not on_leg.any(axis=1).all() or (first == 0).any():
+        raise ValueError(f"muscle {name}: its path does not run from the pelvis onto the leg")
+    rows = np.arange(first.size)
+    return nodes.x[rows, first - 1], nodes.x[rows, first]
+
+
+def _active_fraction(osim: OsimModel, muscles, lengths, shape) -> np.ndarray:
     """:math:`f_L(\\tilde l_M) \\cos\\alpha` with a rigid tendon, floored at 1e-3."""
-    lengths = path_lengths(osim, muscles, coords)
     out = np.empty(len(muscles))
     for j, name in enumerate(muscles):
         mu = osim.muscle(name)

@@ -67,12 +67,16 @@ def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
     r = float(obj.dimensions["radius"][0])
     half = 0.5 * float(obj.dimensions["length"][0])
     ar, br = np.real(a), np.real(b)
-    inside = (ar[..., 0] ** 2 + ar[..., 1] ** 2 < r * r) | (br[..., 0] ** 2 + br[..., 1] ** 2 < r * r)
+    inside = (ar[..., 0] ** 2 + ar[..., 1] ** 2 < r * r) | (
+        br[..., 0] ** 2 + br[..., 1] ** 2 < r * r
+    )
 
     # the line's point nearest the axis: radial part rho(t) = rho_a + t (rho_b - rho_a)
     step = br[..., :2] - ar[..., :2]
     denom = np.sum(step * step, axis=-1)
-    t_near = np.where(denom > 0, -np.sum(ar[..., :2] * step, axis=-1) / np.where(denom > 0, denom, 1), 0.5)
+    t_near = np.where(
+        denom > 0, -np.sum(ar[..., :2] * step, axis=-1) / np.where(denom > 0, denom, 1), 0.5
+    )
     near = ar + t_near[..., None] * (br - ar)
     cuts = (near[..., 0] ** 2 + near[..., 1] ** 2 < r * r) & (t_near > 0.0) & (t_near < 1.0)
 
