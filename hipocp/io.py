@@ -8,22 +8,17 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
 from hipocp.contact.foundation import Cartilage
+from hipocp.folders import atomic_file, atomic_target
 from hipocp.results import Results
 
 
-@contextmanager
 def _atomic(path: Path, mode: str = "w"):
-    tmp = path.with_name(path.name + ".part")
-    with tmp.open(mode, newline="" if "b" not in mode else None) as fh:
-        yield fh
-    os.replace(tmp, path)
+    return atomic_file(path, mode)
 
 
 def write_table(path, header: list[str], rows, *, fmt: str = "{:.9g}") -> Path:
@@ -156,9 +151,8 @@ def write_pressure_series(res: Results, cartilage: Cartilage, out_dir, *, stem="
             cells,
             cell_data={"pressure_mpa": [p / 1e6], "loaded": [(p > 0).astype(np.int32)]},
         )
-        tmp = out / (name + ".part.vtu")
-        meshio.write(tmp, mesh, binary=True)
-        os.replace(tmp, out / name)
+        with atomic_target(out / name) as tmp:
+            meshio.write(tmp, mesh, file_format="vtu", binary=True)
         entries.append((res.stance_pct[k], name))
     lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">', "<Collection>"]
     lines += [f'<DataSet timestep="{t:.6g}" file="{f}"/>' for t, f in entries]

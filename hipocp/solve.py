@@ -12,6 +12,7 @@ from tqdm import tqdm
 
 from hipocp.contact.foundation import contact_state
 from hipocp.equilibrium import equilibrium_residuals
+from hipocp.errors import check_interrupt, interruptible
 from hipocp.nlp import InstantNLP, build_instant_nlp, translation_bounds_mm
 from hipocp.problem import Problem
 from hipocp.results import InstantRecord, Results
@@ -59,7 +60,15 @@ def solve(
     solve) and returns the lower and upper bounds (N, one per element) of instant ``k``'s
     forces, which replace the default ``[0, f_max]``: the hook for bounds that depend on the
     previous solution (activation dynamics, :mod:`hipocp.muscles.hill`).
+
+    Ctrl-C or SIGTERM during the loop raises :class:`hipocp.errors.Interrupted` (the instant
+    being solved is abandoned; nothing is returned).
     """
+    with interruptible():
+        return _solve(problem, nlp=nlp, progress=progress, force_bounds=force_bounds)
+
+
+def _solve(problem, *, nlp, progress, force_bounds) -> Results:
     nlp = nlp or build_nlp(problem)
     muscles = problem.model.muscle_set
     if nlp.mode != problem.mode or nlp.model.muscle_names != muscles.muscle_names:
@@ -133,6 +142,7 @@ def solve(
         t0 = time.perf_counter()
         sol = solver(p=pk, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg, **args)
         elapsed = time.perf_counter() - t0
+        check_interrupt()
         stats = solver.stats()
         x = np.asarray(sol["x"]).ravel()
         f_k = x[lay.forces] * bw
@@ -185,6 +195,7 @@ def solve(
                 k_aggregate_pa=cart.aggregate_modulus_pa,
             )
             elapsed += time.perf_counter() - t1
+            check_interrupt()
             iterations += csol.iterations
             u = csol.translation_m
             _, f_c, _ = contact_state(cart, u)

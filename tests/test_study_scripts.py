@@ -44,7 +44,7 @@ def test_sensitivity_script(tmp_path):
         "sensitivity_uncoupled.png",
     ]:
         assert (tmp_path / name).is_file(), name
-    assert len(list((tmp_path / "runs").glob("*.pkl"))) == 10
+    assert len(list((tmp_path / "runs").glob("*.npz"))) == 10
     findings = {f["finding"]: f for f in out["findings"]}
     assert findings["coupled vs uncoupled HCF differ < 1 %"]["holds"]
     assert findings["cartilage variants change the HCF < 5 %"]["holds"]

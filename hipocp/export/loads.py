@@ -22,7 +22,6 @@ mesh's length unit (N/mm², i.e. MPa, for a mesh in mm).
 
 from __future__ import annotations
 
-import os
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -55,14 +54,14 @@ from hipocp.export.muscles import (  # noqa: F401  (re-exported: the muscle half
     stance_geometry,
     write_stance_geometry,
 )
+from hipocp.folders import atomic_file, atomic_target
 from hipocp.results import Results
 from hipocp.vocab import rot_zxy
 
 
 def _atomic_write(path: Path, text: str) -> Path:
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    with atomic_file(path) as fh:
+        fh.write(text)
     return path
 
 
@@ -270,9 +269,8 @@ def write_vtk_series(loads: NodalLoads, out_dir, *, stem: str = "muscle_loads") 
             points, [("triangle", s.faces)], point_data={"force_n": force}, cell_data=cell_data
         )
         name = f"{stem}_{k:04d}.vtu"
-        tmp = out / (name + ".part.vtu")
-        meshio.write(tmp, mesh, binary=True)
-        os.replace(tmp, out / name)
+        with atomic_target(out / name) as tmp:
+            meshio.write(tmp, mesh, file_format="vtu", binary=True)
         entries.append((t - loads.time_s[0], name))
     lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">', "<Collection>"]
     lines += [f'<DataSet timestep="{t:.9g}" file="{f}"/>' for t, f in entries]

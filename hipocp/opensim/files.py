@@ -18,7 +18,6 @@ CasADi breaks CasADi.
 from __future__ import annotations
 
 import difflib
-import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -270,9 +269,10 @@ def write_sto(
         "\t".join(["time", *columns]),
     ]
     lines += ["\t".join(f"{v:.17g}" for v in row) for row in np.column_stack([time, values])]
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, path)
+    from hipocp.folders import atomic_file
+
+    with atomic_file(path) as fh:
+        fh.write("\n".join(lines) + "\n")
     return path
 
 

@@ -5,9 +5,10 @@ A study is a module-level function ``fn(**shared, **kwargs)`` and a mapping ``ke
 its runs. :func:`run_study` submits one Dask task per run (``shared`` data, such as the base
 problem, are scattered to the workers once), shows progress as runs finish, keeps going when a
 run fails (its reason is recorded) and, with a :class:`ResultStore`, writes each finished run
-to its own file at once (temporary name, then ``os.replace``) and skips the runs already stored,
-so that an interrupted study resumes where it stopped. Results are written by the client, so
-workers need no shared file system.
+to its own data-only files at once (:mod:`hipocp.studies.store`: JSON and ``.npz``, never a
+pickle) and skips the runs already stored, so that an interrupted study resumes where it
+stopped; a stored run that does not read back whole is reported by name and computed again.
+Results are written by the client, so workers need no shared file system.
 
 On a worker, :func:`solve_cached` solves a :class:`~hipocp.problem.Problem` with an NLP taken
 from a per-worker cache keyed by the problem's :func:`structural_signature`: runs that differ
@@ -19,10 +20,7 @@ data and every worker builds what it needs.
 from __future__ import annotations
 
 import hashlib
-import json
 import os
-import pickle
-import re
 import threading
 import time
 import uuid
@@ -31,14 +29,16 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from hipocp.nlp import InstantNLP
 from hipocp.problem import Problem
 from hipocp.results import Results
+from hipocp.studies.store import KEY as _KEY
+from hipocp.studies.store import ResultStore
 
-_KEY = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+__all__ = ["ResultStore", "run_study", "solve_cached", "StudyOutcome"]
+
 _CACHE_SIZE = 4
 
 
@@ -133,72 +133,6 @@ def _execute(fn: Callable, key: str, shared: dict, kwargs: dict):
 # ---------------------------------------------------------------- storage
 
 
-class ResultStore:
-    """One file per finished run in ``folder``: ``KEY.json`` for dict results, ``KEY.pkl``
-    otherwise, each written to a temporary name and renamed when complete.
-
-    ``plan`` (plain data describing the study: problem fingerprint, settings) is written to
-    ``folder/_plan.json`` on first use; a folder holding another plan raises ``ValueError``
-    rather than mixing runs of two studies.
-    """
-
-    def __init__(self, folder, *, plan: dict | None = None):
-        self.folder = Path(folder)
-        self.folder.mkdir(parents=True, exist_ok=True)
-        if plan is not None:
-            plan = json.loads(json.dumps(plan, default=_json))
-            path = self.folder / "_plan.json"
-            if path.exists():
-                old = json.loads(path.read_text())
-                differ = sorted(k for k in set(old) | set(plan) if old.get(k) != plan.get(k))
-                if differ:
-                    raise ValueError(
-                        f"{self.folder} holds runs of another study (its plan differs in "
-                        f"{differ}); use another folder or the same settings"
-                    )
-            else:
-                _atomic_write(path, json.dumps(plan, indent=1, sort_keys=True), "w")
-
-    def _path(self, key: str, suffix: str) -> Path:
-        return self.folder / f"{key}{suffix}"
-
-    def done(self) -> set[str]:
-        """Keys of the runs stored (finished)."""
-        return {
-            p.stem
-            for p in self.folder.iterdir()
-            if p.suffix in (".json", ".pkl") and _KEY.match(p.stem)
-        }
-
-    def save(self, key: str, value, meta: dict) -> Path:
-        record = {"key": key, "value": value, "meta": meta}
-        if isinstance(value, dict):
-            path, data = self._path(key, ".json"), json.dumps(record, indent=1, default=_json)
-            mode = "w"
-        else:
-            path, data, mode = self._path(key, ".pkl"), pickle.dumps(record, protocol=5), "wb"
-        return _atomic_write(path, data, mode)
-
-    def load(self, key: str) -> tuple[object, dict]:
-        """``(value, meta)`` of a stored run."""
-        js = self._path(key, ".json")
-        if js.exists():
-            record = json.loads(js.read_text())
-        else:
-            record = pickle.loads(self._path(key, ".pkl").read_bytes())
-        return record["value"], record["meta"]
-
-
-def _atomic_write(path: Path, data, mode: str) -> Path:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.part")
-    with tmp.open(mode) as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    return path
-
-
 def problem_fingerprint(problem: Problem) -> str:
     """Hash of the whole problem (trial, instants and cartilage material included)."""
     import cloudpickle
@@ -232,26 +166,20 @@ def write_rows(path, rows: list[dict]) -> Path:
     return write_table(path, header, [[r.get(h, "") for h in header] for r in rows])
 
 
-def _json(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"cannot store {type(value).__name__} as JSON")
-
-
 # ---------------------------------------------------------------- the study loop
 
 
 @dataclass
 class StudyOutcome:
     """What a study produced: finished runs (``values`` and ``meta``, stored ones included),
-    failed runs with their reason, the keys reloaded from the store and the wall time."""
+    failed runs with their reason, the keys reloaded from the store, the stored files refused
+    (key -> why; those runs were computed again) and the wall time."""
 
     values: dict[str, object] = field(default_factory=dict)
     meta: dict[str, dict] = field(default_factory=dict)
     failed: dict[str, str] = field(default_factory=dict)
     reused: list[str] = field(default_factory=list)
+    rejected: dict[str, str] = field(default_factory=dict)
     wall_time_s: float = 0.0
 
     def missing(self, keys) -> list[str]:
@@ -278,8 +206,8 @@ def run_study(
 
     Parameters
     ----------
-    fn : a module-level function (importable on the workers) returning a picklable value;
-        dict values are stored as JSON.
+    fn : a module-level function (importable on the workers) returning a dict of plain data
+        or :class:`~hipocp.results.Results` (what a store can keep).
     runs : ``key -> keyword arguments`` (plain data); keys name the stored files.
     shared : keyword arguments common to every run, scattered to the workers once.
     client : a :class:`distributed.Client`; ``None`` runs every task here, one after the other.
@@ -299,10 +227,11 @@ def run_study(
     outcome = StudyOutcome()
     todo = dict(runs)
     if store is not None:
-        for key in sorted(store.done() & set(runs)):
-            outcome.values[key], outcome.meta[key] = store.load(key)
+        for key, (value, meta) in store.load_all(runs).items():
+            outcome.values[key], outcome.meta[key] = value, meta
             outcome.reused.append(key)
             del todo[key]
+        outcome.rejected = dict(store.rejected)
     shared = dict(shared or {})
 
     def finish(key, value, meta):

@@ -10,26 +10,30 @@ radius head radius + the base thickness, so that samples differing only in mater
 NLP.
 
 The study folder holds ``plan.json`` (distributions, seed, problem), ``samples/`` with one JSON
-file per finished sample (written atomically as it arrives; a folder of another plan is refused)
+file per finished sample (written atomically as it arrives; a folder of another plan is refused;
+a sample file that does not read back is reported by name and the sample computed again)
 and, once every sample is done, ``monte_carlo.csv``, ``percentiles.csv`` and
 ``monte_carlo.png``. ``study.json`` says whether the study is ``complete``, ``partial`` (some
 samples failed; their rows in ``monte_carlo_partial.csv``) or ``interrupted``, with the failed
-samples (and why) and the missing ones. A rerun skips the samples already stored.
+samples (and why) and the missing ones. A rerun skips the samples already stored. The folder is
+locked while the study runs: a second study on it is refused at once.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from hipocp.contact.foundation import Cartilage
+from hipocp.folders import locked_folder
 from hipocp.io import write_summary, write_table
 from hipocp.problem import Problem
 from hipocp.studies.distributions import ContactDistributions
-from hipocp.studies.engine import ResultStore, problem_fingerprint, run_study, solve_cached
+from hipocp.studies.engine import problem_fingerprint, run_study, solve_cached
+from hipocp.studies.store import ResultStore, StoreError
 
 OUTPUTS = {
     "peak_pressure_mpa": "peak pressure (MPa)",
@@ -102,7 +106,8 @@ def _run_sample(problem: Problem, sample: dict, n_faces: int) -> dict:
 
 @dataclass(frozen=True)
 class MonteCarloOutcome:
-    """Rows of the finished samples (in sample order), failures, status and files written."""
+    """Rows of the finished samples (in sample order), failures, status and files written;
+    ``rejected``: stored sample files that did not read back (sample -> why; recomputed)."""
 
     status: str
     rows: list[dict]
@@ -112,6 +117,7 @@ class MonteCarloOutcome:
     reused: int
     wall_time_s: float
     files: tuple[Path, ...]
+    rejected: dict[str, str] = field(default_factory=dict)
 
     def column(self, name: str, *, solved_only: bool = True) -> np.ndarray:
         rows = [r for r in self.rows if r["instants_failed"] == 0 or not solved_only]
@@ -170,8 +176,17 @@ def monte_carlo(
     if problem.cartilage is None:
         raise ValueError("the Monte Carlo study needs a problem with a cartilage model")
     distributions = distributions or ContactDistributions()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    with locked_folder(out_dir) as out:
+        return _monte_carlo(
+            problem, out, n_samples, distributions, seed, n_faces, client, progress, figures,
+            on_result,
+        )  # fmt: skip
+
+
+def _monte_carlo(
+    problem, out, n_samples, distributions, seed, n_faces, client, progress, figures, on_result
+):
+    out.mkdir(exist_ok=True)
     plan = _plan(problem, distributions, seed, n_faces)
     store = ResultStore(out / "samples", plan=plan)
     write_summary(plan, out / "plan.json")
@@ -188,9 +203,14 @@ def monte_carlo(
             description="monte carlo",
             on_result=on_result,
         )
-    except BaseException:
-        done = store.done() & set(keys)
-        _write_tables(out, [], "interrupted")
+    except BaseException:  # the tables of an earlier run stay; study.json says what is done
+        done = set()
+        for key in store.done() & set(keys):
+            try:
+                store.load(key)
+            except StoreError:
+                continue
+            done.add(key)
         _write_status(out, "interrupted", keys, done, {}, None)
         raise
     rows = [dict(sample=k) | outcome.values[k] for k in keys if k in outcome.values]
@@ -207,6 +227,7 @@ def monte_carlo(
         reused=len(outcome.reused),
         wall_time_s=outcome.wall_time_s,
         files=tuple(files),
+        rejected=dict(outcome.rejected),
     )
 
 
@@ -228,11 +249,16 @@ def percentiles(rows: list[dict]) -> dict[str, dict[str, float]]:
 
 def _write_tables(out: Path, rows: list[dict], status: str, *, figures: bool = True) -> list[Path]:
     complete = [out / "monte_carlo.csv", out / "percentiles.csv", out / "monte_carlo.png"]
-    # never leave an older complete table beside a partial study, nor a partial one beside it
+    files = _new_tables(out, rows, status, figures)
+    # then (never before) drop an older complete table beside a partial study, or the reverse
     for path in [out / "monte_carlo_partial.csv"] if status == "complete" else complete:
         path.unlink(missing_ok=True)
     if not figures:  # nor a figure of an earlier study beside these tables
         (out / "monte_carlo.png").unlink(missing_ok=True)
+    return files
+
+
+def _new_tables(out: Path, rows: list[dict], status: str, figures: bool) -> list[Path]:
     if not rows:
         return []
     header = list(rows[0])
