@@ -17,9 +17,24 @@ when run without options.
 from __future__ import annotations
 
 import argparse
+import sys
+import traceback
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from hipocp.errors import (
+    EXIT_BUG,
+    EXIT_FAILED_INSTANTS,
+    EXIT_INPUT,
+    EXIT_OK,
+    EXIT_RESERVES,
+    Interrupted,
+    interruptible,
+)
+
 MODES = ("coupled", "rigid", "uncoupled")
+#: Most instants a script solves over one stance (a stance of 1 s at 10 kHz); more is a typo.
+MAX_INSTANTS = 10_000
 
 
 def add_out(
@@ -33,9 +48,14 @@ def add_out(
 
 
 def add_instants(parser: argparse.ArgumentParser, *, default: int = 101) -> None:
-    """``--instants``: number of instants over stance, evenly spaced in time."""
+    """``--instants``: number of instants over stance, evenly spaced in time (2 to
+    :data:`MAX_INSTANTS`)."""
     parser.add_argument(
-        "--instants", type=int, default=default, help=f"instants over stance ({default})"
+        "--instants",
+        type=bounded_int(2, MAX_INSTANTS),
+        default=default,
+        metavar="N",
+        help=f"instants over stance, 2 to {MAX_INSTANTS} ({default})",
     )
 
 
@@ -124,3 +144,116 @@ def add_cluster(parser: argparse.ArgumentParser, *, workers: int = 2) -> None:
 def add_no_figures(parser: argparse.ArgumentParser) -> None:
     """``--no-figures``: write tables only (figures take most of a short run's time)."""
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
+
+
+# ---------------------------------------------------------------- checked values, exit codes
+
+
+def bounded_int(low: int, high: int) -> Callable[[str], int]:
+    """An argparse ``type``: an integer from ``low`` to ``high`` (a usage error otherwise)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{value} is not from {low} to {high}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def bounded_float(
+    low: float, high: float = float("inf"), *, open_low: bool = False
+) -> Callable[[str], float]:
+    """An argparse ``type``: a finite number in ``[low, high]`` (``(low, high]`` with
+    ``open_low``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        below = value <= low if open_low else value < low
+        if not (value == value and abs(value) != float("inf")) or below or value > high:
+            what = f"above {low:g}" if open_low else f"at least {low:g}"
+            upper = f" and at most {high:g}" if high != float("inf") else ""
+            raise argparse.ArgumentTypeError(f"{text} is not {what}{upper}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def add_debug(parser: argparse.ArgumentParser) -> None:
+    """``--debug``: show the traceback behind an error message."""
+    parser.add_argument("--debug", action="store_true", help="on an error, print the traceback too")
+
+
+def add_allow_implausible(parser: argparse.ArgumentParser) -> None:
+    """``--allow-implausible``: solve input that fails the plausibility checks
+    (:mod:`hipocp.plausibility`) instead of refusing it."""
+    parser.add_argument(
+        "--allow-implausible",
+        action="store_true",
+        help="solve input that fails the plausibility checks (angles outside the model's "
+        "ranges, GRF outside 0.3-5 body weights) instead of refusing it",
+    )
+
+
+def outcome_code(*summaries: dict) -> int:
+    """Exit code of finished solves from their summaries (:meth:`Results.summary`):
+    4 when an instant failed, 5 when all solved but reserves are flagged, else 0."""
+    if any(s.get("instants_failed") for s in summaries):
+        return EXIT_FAILED_INSTANTS
+    if any(s.get("reserves_flagged") for s in summaries):
+        return EXIT_RESERVES
+    return EXIT_OK
+
+
+def run(main: Callable[[Sequence[str] | None], object], argv: Sequence[str] | None = None) -> int:
+    """Run a script's ``main(argv)`` and return its exit code (see :mod:`hipocp.errors`).
+
+    ``main`` returns a summary dict; its ``"exit_code"`` (default 0) is the code. An input
+    error (:class:`ValueError`, :class:`OSError`) prints one line naming the culprit and
+    returns 3; Ctrl-C / SIGTERM print one line saying what was kept and return 130 / 143; any
+    other exception is a bug (one line, 1). ``--debug`` adds the traceback.
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    prog = Path(sys.argv[0]).name or "hipocp"
+    debug = "--debug" in argv
+    try:
+        with interruptible():
+            value = main(argv)
+    except Interrupted as err:
+        kept = getattr(err, "kept", None) or "nothing was written"
+        print(f"{prog}: {err}; {kept}", file=sys.stderr)
+        return err.exit_code
+    except (ValueError, OSError) as err:
+        if debug:
+            traceback.print_exc()
+        print(f"{prog}: error: {_one_line(err)}", file=sys.stderr)
+        return EXIT_INPUT
+    except Exception as err:  # noqa: BLE001 - a bug: say so in one line, traceback on request
+        if debug:
+            traceback.print_exc()
+        hint = "" if debug else " (run with --debug for the traceback)"
+        print(
+            f"{prog}: internal error: {type(err).__name__}: {_one_line(err)}{hint}", file=sys.stderr
+        )
+        return EXIT_BUG
+    if isinstance(value, dict):
+        value = [value]
+    if isinstance(value, list):
+        return max(
+            (int(v.get("exit_code", EXIT_OK)) for v in value if isinstance(v, dict)),
+            default=EXIT_OK,
+        )
+    return EXIT_OK
+
+
+def _one_line(err: BaseException) -> str:
+    text = " ".join(str(err).split())
+    return text if len(text) <= 600 else text[:597] + "..."

@@ -24,7 +24,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from hipocp.errors import InputError
+from hipocp.errors import InputError, Interrupted
 
 _RENAME_EXCHANGE = 2
 
@@ -163,7 +163,13 @@ def output_folder(out) -> Iterator[Path]:
                 f"output folder {out}: cannot create a folder there ({err.strerror})"
             ) from None
         try:
-            yield fresh
+            try:
+                yield fresh
+            except Interrupted as err:
+                if not getattr(err, "kept", None):
+                    state = "left as it was" if out.exists() else "not created"
+                    err.kept = f"nothing was written: {out} {state}"
+                raise
             if out.exists() and _exchange(fresh, out):
                 shutil.rmtree(fresh)  # now holds the old contents
             else:

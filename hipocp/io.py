@@ -28,8 +28,14 @@ def write_table(path, header: list[str], rows, *, fmt: str = "{:.9g}") -> Path:
         w = csv.writer(fh)
         w.writerow(header)
         for row in rows:
-            w.writerow([fmt.format(v) if isinstance(v, (float, np.floating)) else v for v in row])
+            w.writerow([_cell(v, fmt) for v in row])
     return path
+
+
+def _cell(v, fmt: str):
+    if v is None:
+        return ""
+    return fmt.format(v) if isinstance(v, (float, np.floating)) else v
 
 
 def _time_columns(res: Results):

@@ -6,6 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: Reserve moments above this (BW·m) are flagged. A chosen limit: about 10 % of the peak net
+#: hip moment of walking (about 0.1 BW·m); Hicks et al. 2015 (J Biomech Eng 137:020905) advise
+#: reserves below 5 % of the net joint moment.
+RESERVE_LIMIT_BWM = 0.01
+
 
 @dataclass(frozen=True)
 class InstantRecord:
@@ -96,12 +101,26 @@ class Results:
     def hcf_magnitude_n(self) -> np.ndarray:
         return np.linalg.norm(self.hcf_pelvis_n, axis=1)
 
-    def summary(self) -> dict:
-        """Scalar summary of the stance (the fields of ``summary.json``)."""
+    def summary(self, *, reserve_limit_bwm: float = RESERVE_LIMIT_BWM) -> dict:
+        """Scalar summary of the stance (the fields of ``summary.json``).
+
+        Peaks and maxima are taken over the solved instants only (``peaks_over_instants``
+        says how many; ``None`` when none solved). With reserve moments, ``max_reserve_bwm``
+        and ``reserves_flagged`` (above ``reserve_limit_bwm``) are added.
+        """
         bw = self.body_weight_n
-        mag = self.hcf_magnitude_n
+        ok = self.solved
+        mag = np.where(ok, self.hcf_magnitude_n, -np.inf)
         k = int(np.argmax(mag))
         times = [r.solve_time_s for r in self.records]
+
+        def peak(values, scale=1.0):
+            return float(values[k] * scale) if ok.any() else None
+
+        def worst(values, scale=1.0):
+            v = np.abs(np.asarray(values))[ok]
+            return float(v.max() * scale) if v.size else None
+
         out = {
             "problem": self.problem_name,
             "mode": self.mode,
@@ -113,13 +132,14 @@ class Results:
             "n_muscles": len(self.group_names),
             "n_contact_faces": None if self.pressures_pa is None else self.pressures_pa.shape[1],
             "body_weight_n": bw,
-            "peak_hcf_n": float(mag[k]),
-            "peak_hcf_bw": float(mag[k] / bw),
-            "peak_hcf_time_pct": float(self.stance_pct[k]),
-            "max_force_residual_bw": float(np.abs(self.force_residual_n).max() / bw),
-            "max_moment_residual_bwm": float(np.abs(self.moment_residual_nm).max() / bw),
-            "instants_solved": int(self.solved.sum()),
-            "instants_failed": int((~self.solved).sum()),
+            "peaks_over_instants": int(ok.sum()),
+            "peak_hcf_n": peak(self.hcf_magnitude_n),
+            "peak_hcf_bw": peak(self.hcf_magnitude_n, 1 / bw),
+            "peak_hcf_time_pct": peak(self.stance_pct),
+            "max_force_residual_bw": worst(self.force_residual_n, 1 / bw),
+            "max_moment_residual_bwm": worst(self.moment_residual_nm, 1 / bw),
+            "instants_solved": int(ok.sum()),
+            "instants_failed": int((~ok).sum()),
             "failed_instants": [
                 {"index": r.index, "stance_pct": r.stance_pct, "reason": r.reason}
                 for r in self.records
@@ -130,14 +150,19 @@ class Results:
             "solve_time_ms_median": float(1e3 * np.median(times)),
         }
         if self.peak_pressure_pa is not None:
-            j = int(np.argmax(self.peak_pressure_pa))
+            j = int(np.argmax(np.where(ok, self.peak_pressure_pa, -np.inf)))
             out |= {
-                "peak_pressure_mpa": float(self.peak_pressure_pa[j] / 1e6),
-                "peak_pressure_time_pct": float(self.stance_pct[j]),
-                "max_contact_area_mm2": float(self.contact_area_m2.max() * 1e6),
-                "max_head_translation_mm": float(
-                    np.linalg.norm(self.translation_m, axis=1).max() * 1e3
-                ),
+                "peak_pressure_mpa": float(self.peak_pressure_pa[j] / 1e6) if ok.any() else None,
+                "peak_pressure_time_pct": float(self.stance_pct[j]) if ok.any() else None,
+                "max_contact_area_mm2": worst(self.contact_area_m2, 1e6),
+                "max_head_translation_mm": worst(np.linalg.norm(self.translation_m, axis=1), 1e3),
+            }
+        if self.reserve_nm is not None:
+            largest = worst(self.reserve_nm, 1 / bw)
+            out |= {
+                "max_reserve_bwm": largest,
+                "reserve_limit_bwm": reserve_limit_bwm,
+                "reserves_flagged": bool(largest is not None and largest > reserve_limit_bwm),
             }
         return out
 
@@ -147,11 +172,23 @@ def compare(coupled: Results, uncoupled: Results) -> dict:
 
     HCF: ``max_k |HCF_c(k) - HCF_u(k)| / max_k |HCF_u(k)|``. Muscles: per muscle part, the
     same ratio for the parts whose peak force exceeds 5 % of body weight; the largest of them.
+    Only the instants solved in both count (``compared_instants``); none gives NaN values.
     """
     if coupled.n_instants != uncoupled.n_instants or not np.allclose(
         coupled.time_s, uncoupled.time_s
     ):
         raise ValueError("coupled and uncoupled results must share their instants")
+    both = coupled.solved & uncoupled.solved
+    if not both.any():
+        return {
+            "compared_instants": 0,
+            "coupled_vs_uncoupled_hcf_max_diff_pct": float("nan"),
+            "coupled_vs_uncoupled_hcf_peak_diff_pct": float("nan"),
+            "coupled_vs_uncoupled_muscle_max_diff_pct": float("nan"),
+            "coupled_vs_uncoupled_muscle_max_diff_name": "",
+        }
+    if not both.all():
+        coupled, uncoupled = _instants(coupled, both), _instants(uncoupled, both)
     bw = coupled.body_weight_n
     hcf = (
         100
@@ -163,6 +200,7 @@ def compare(coupled: Results, uncoupled: Results) -> dict:
     major = peaks > 0.05 * bw
     muscle = 100 * (np.abs(fc - fu).max(axis=0)[major] / peaks[major])
     out = {
+        "compared_instants": int(both.sum()),
         "coupled_vs_uncoupled_hcf_max_diff_pct": float(hcf),
         "coupled_vs_uncoupled_hcf_peak_diff_pct": float(
             100 * (coupled.hcf_magnitude_n.max() / uncoupled.hcf_magnitude_n.max() - 1)
@@ -182,3 +220,17 @@ def compare(coupled: Results, uncoupled: Results) -> dict:
             ),
         }
     return out
+
+
+def _instants(res: Results, keep: np.ndarray) -> Results:
+    """The results of the instants ``keep`` (a boolean mask) only."""
+    from dataclasses import fields, replace
+
+    n = res.n_instants
+    changes = {
+        f.name: getattr(res, f.name)[keep]
+        for f in fields(res)
+        if isinstance(getattr(res, f.name), np.ndarray) and len(getattr(res, f.name)) == n
+    }
+    records = tuple(r for r, k in zip(res.records, keep, strict=True) if k)
+    return replace(res, records=records, **changes)

@@ -52,6 +52,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     ap.add_argument("--patch-radius-mm", type=float, default=10.0, help="attachment patch radius")
     ap.add_argument("--tolerance-mm", type=float, default=5.0, help="attachment-to-surface limit")
+    cli.add_debug(ap)
     return ap.parse_args(argv)
 
 
@@ -204,4 +205,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

@@ -83,6 +83,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--delay", type=float, default=0.0, help="electromechanical delay (s)")
     ap.add_argument("--lowpass", type=float, default=20.0, help="EMG envelope cut-off (Hz)")
     cli.add_progress(ap)
+    cli.add_debug(ap)
     return ap.parse_args(argv)
 
 
@@ -498,4 +499,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from hipocp import cli
+from hipocp.errors import EXIT_FAILED_INSTANTS
 from hipocp.studies.cluster import cluster_options, dask_client
 from hipocp.studies.distributions import ContactDistributions, Fixed
 from hipocp.studies.engine import study_problem
@@ -39,6 +40,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_out(ap, default=ROOT / "results" / "monte_carlo")
     cli.add_progress(ap)
     cli.add_no_figures(ap)
+    cli.add_debug(ap)
     cli.add_cluster(ap)
     return ap.parse_args(argv)
 
@@ -71,6 +73,7 @@ def main(argv=None) -> dict:
             progress=not args.no_progress,
             figures=not args.no_figures,
         )
+    full = all(r["instants_failed"] == 0 for r in outcome.rows)
     report = {
         "status": outcome.status,
         "samples": args.samples,
@@ -84,6 +87,7 @@ def main(argv=None) -> dict:
         else None,
         "workers": None if options.scheduler else options.workers,
         "scheduler": options.scheduler,
+        "exit_code": 0 if outcome.status == "complete" and full else EXIT_FAILED_INSTANTS,
     }
     print(json.dumps(report, indent=2))
     print(f"results in {args.out}")
@@ -93,4 +97,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

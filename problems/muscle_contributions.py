@@ -60,6 +60,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_out(ap, default=ROOT / "results" / "muscle_contributions")
     cli.add_progress(ap)
     cli.add_no_figures(ap)
+    cli.add_debug(ap)
     return ap.parse_args(argv)
 
 
@@ -100,4 +101,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

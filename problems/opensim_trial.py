@@ -61,6 +61,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--quasi-static", action="store_true", help="leave out the leg's inertia")
     cli.add_progress(ap)
     cli.add_no_figures(ap)
+    cli.add_debug(ap)
     return ap.parse_args(argv)
 
 
@@ -141,4 +142,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

@@ -109,6 +109,7 @@ def main(argv=None) -> dict:
     cli.add_out(ap, default=ROOT / "results" / "opensim_tutorial")
     cli.add_instants(ap, default=81)
     cli.add_no_figures(ap)
+    cli.add_debug(ap)
     args = ap.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -161,4 +162,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

@@ -13,6 +13,8 @@ import sys
 from pathlib import Path
 
 from hipocp import cli
+from hipocp.errors import EXIT_FAILED_INSTANTS
+from hipocp.folders import locked_folder
 from hipocp.studies.cluster import cluster_options, dask_client
 from hipocp.studies.engine import ResultStore, problem_fingerprint, study_problem, write_rows
 from hipocp.studies.plots import plot_overlaid, save
@@ -32,12 +34,18 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_out(ap, default=ROOT / "results" / "recruitment")
     cli.add_progress(ap)
     cli.add_no_figures(ap)
+    cli.add_debug(ap)
     cli.add_cluster(ap)
     return ap.parse_args(argv)
 
 
 def main(argv=None) -> list[dict]:
     args = parse_args(argv)
+    with locked_folder(args.out):  # one study per folder at a time
+        return _run(args)
+
+
+def _run(args) -> list[dict]:
     options = cluster_options(args)
     problem = study_problem(args.trial, n_instants=args.instants)
     store = ResultStore(args.out / "runs", plan={"problem": problem_fingerprint(problem)})
@@ -66,8 +74,10 @@ def main(argv=None) -> list[dict]:
     print(f"results in {args.out}")
     if study.failed:
         print(f"failed runs: {study.failed}", file=sys.stderr)
-    return rows
+    failed_instants = any(r["instants_solved"] < problem.n_instants for r in rows)
+    code = EXIT_FAILED_INSTANTS if study.failed or failed_instants else 0
+    return [r | {"exit_code": code} for r in rows] or [{"exit_code": code}]
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

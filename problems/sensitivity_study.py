@@ -17,6 +17,8 @@ import sys
 from pathlib import Path
 
 from hipocp import cli
+from hipocp.errors import EXIT_FAILED_INSTANTS
+from hipocp.folders import locked_folder
 from hipocp.io import write_summary
 from hipocp.studies.cluster import cluster_options, dask_client
 from hipocp.studies.engine import ResultStore, problem_fingerprint, study_problem, write_rows
@@ -33,12 +35,18 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_out(ap, default=ROOT / "results" / "sensitivity")
     cli.add_progress(ap)
     cli.add_no_figures(ap)
+    cli.add_debug(ap)
     cli.add_cluster(ap)
     return ap.parse_args(argv)
 
 
 def main(argv=None) -> dict:
     args = parse_args(argv)
+    with locked_folder(args.out):  # one study per folder at a time
+        return _run(args)
+
+
+def _run(args) -> dict:
     options = cluster_options(args)
     problem = study_problem(args.trial, n_instants=args.instants)
     store = ResultStore(args.out / "runs", plan={"problem": problem_fingerprint(problem)})
@@ -65,6 +73,8 @@ def main(argv=None) -> dict:
         "failed_runs": study.failed,
         "findings": study.findings(),
     }
+    failed_instants = any(r["instants_solved"] < problem.n_instants for r in study.table())
+    findings["exit_code"] = EXIT_FAILED_INSTANTS if study.failed or failed_instants else 0
     write_summary(findings, out / "findings.json")
     for f in findings["findings"]:
         print(
@@ -78,4 +88,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

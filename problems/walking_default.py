@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from hipocp import cli
+from hipocp.folders import output_folder
 from hipocp.io import write_pressure_series, write_results, write_summary
 from hipocp.objectives import builtin_term
 from hipocp.plots import (
@@ -72,7 +73,11 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--jit", action="store_true", help="compile the NLP with a C compiler")
     cli.add_progress(ap)
     cli.add_no_figures(ap)
-    return ap.parse_args(argv)
+    cli.add_debug(ap)
+    args = ap.parse_args(argv)
+    if args.femoral_cartilage is not None and args.cartilage is None:
+        ap.error("--femoral-cartilage needs --cartilage (the acetabular layer)")
+    return args
 
 
 def write_outputs(
@@ -93,6 +98,7 @@ def write_outputs(
         save(plot_contact([coupled, uncoupled]), out / "contact.png")
         save(plot_translation([coupled, uncoupled]), out / "head_translation.png")
         save(pressure_map_figure(coupled, problem.cartilage), out / "pressure_maps.png")
+    summary["exit_code"] = cli.outcome_code(summary, summary["uncoupled"])
     write_summary(summary, out / "summary.json")
     return summary
 
@@ -106,24 +112,26 @@ def main(argv=None) -> dict:
         problem = problem.with_cartilage(
             cartilage_from_file(args.cartilage, head_path=args.femoral_cartilage)
         )
-    elif args.femoral_cartilage is not None:
-        raise SystemExit("--femoral-cartilage needs --cartilage (the acetabular layer)")
     if args.law != problem.cartilage.law:
         from dataclasses import replace
 
         problem = problem.with_cartilage(replace(problem.cartilage, law=args.law))
     problem = problem.with_objective(builtin_term(args.objective)).with_options(jit=args.jit)
     t0 = time.perf_counter()
-    coupled = solve(problem, progress=not args.no_progress)
-    uncoupled = solve(problem.with_mode("uncoupled"), progress=not args.no_progress)
-    summary = write_outputs(coupled, uncoupled, problem, args.out, figures=not args.no_figures)
+    with output_folder(args.out) as fresh:  # swapped in for --out once complete
+        coupled = solve(problem, progress=not args.no_progress)
+        uncoupled = solve(problem.with_mode("uncoupled"), progress=not args.no_progress)
+        summary = write_outputs(coupled, uncoupled, problem, fresh, figures=not args.no_figures)
     summary["wall_time_s"] = time.perf_counter() - t0
     print(json.dumps({k: summary.get(k) for k in SUMMARY_KEYS}, indent=2))
     print(f"results written to {args.out}")
-    if summary["instants_failed"] or summary["uncoupled"]["instants_failed"]:
-        print("some instants failed; see solver.csv and summary.json", file=sys.stderr)
+    if summary["exit_code"]:
+        print(
+            f"some instants failed (exit {summary['exit_code']}); see solver.csv and summary.json",
+            file=sys.stderr,
+        )
     return summary
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from hipocp.contact.foundation import Cartilage
+from hipocp.errors import Interrupted
 from hipocp.folders import locked_folder
 from hipocp.io import write_summary, write_table
 from hipocp.problem import Problem
@@ -203,7 +204,7 @@ def _monte_carlo(
             description="monte carlo",
             on_result=on_result,
         )
-    except BaseException:  # the tables of an earlier run stay; study.json says what is done
+    except BaseException as err:  # the tables of an earlier run stay; study.json says what is done
         done = set()
         for key in store.done() & set(keys):
             try:
@@ -212,6 +213,11 @@ def _monte_carlo(
                 continue
             done.add(key)
         _write_status(out, "interrupted", keys, done, {}, None)
+        if isinstance(err, Interrupted):
+            err.kept = (
+                f"{len(done)} of {len(keys)} samples kept in {store.folder}; run the same "
+                "command again to resume"
+            )
         raise
     rows = [dict(sample=k) | outcome.values[k] for k in keys if k in outcome.values]
     missing = outcome.missing(keys)
