@@ -1,5 +1,11 @@
 """Figures of a stance solve. Each function takes an ``Axes`` (or makes one) and returns it.
 
+Conventions of every figure: components are named anatomically (right-limb frames: +X
+anterior, +Y superior, +Z lateral) and keep one colour each (red, green, blue); runs keep one
+line style each; legends sit outside the axes; where runs coincide within 1 % of the plotted
+range, the figure says so and gives the largest difference instead of hiding one line under
+another.
+
 matplotlib (Agg backend) is imported when the first figure is made, not with this module, so
 that a run that draws nothing does not pay for it.
 """
@@ -18,6 +24,12 @@ PHASES = {
     "push-off": 80.0,
     "toe-off": 100.0,
 }
+DIRECTIONS = ("anterior", "superior", "lateral")
+"""The positive X, Y and Z axes of the right-limb frames (a left stance is mirrored)."""
+COLOURS = ("tab:red", "tab:green", "tab:blue")
+STYLES = ("-", "--", ":", "-.")
+COINCIDE = 0.01
+"""Runs whose largest difference is below this share of the plotted range are said to coincide."""
 
 
 def pyplot():
@@ -30,108 +42,208 @@ def pyplot():
     return plt
 
 
-def _axes(ax):
+def line(**kw):
+    """A legend entry: a :class:`matplotlib.lines.Line2D` with no data."""
+
+    return line(**kw)
+
+
+def _axes(ax, figsize=(6.5, 4)):
     if ax is None:
-        _, ax = pyplot().subplots(figsize=(6, 4))
+        _, ax = pyplot().subplots(figsize=figsize)
     return ax
 
 
-def plot_hcf(results: list[Results], *, frame: str = "pelvis", ax=None):
-    """HCF components and magnitude (BW) over % stance; one line style per result."""
+def readable(name: str) -> str:
+    """A muscle or part name for a legend: ``gluteus_medius_anterior`` -> ``gluteus medius
+    anterior``, ``glut_med1_r`` -> ``glut med1`` (the side suffix dropped)."""
+    for side in ("_r", "_l"):
+        if name.endswith(side):
+            name = name[: -len(side)]
+    return name.replace("_", " ")
+
+
+def _labels(results: list[Results], labels) -> list[str]:
+    if labels is None:
+        return [res.mode for res in results]
+    if len(labels) != len(results):
+        raise ValueError(f"{len(labels)} labels for {len(results)} results")
+    return list(labels)
+
+
+def coincidence_note(series: list[np.ndarray], labels: list[str], unit: str) -> str | None:
+    """``"a and b coincide (largest difference 0.002 BW)"`` when every series equals the first
+    within :data:`COINCIDE` of the first's range, else ``None``."""
+    if len(series) < 2:
+        return None
+    first = np.asarray(series[0], dtype=float)
+    span = float(np.ptp(first)) or float(np.abs(first).max()) or 1.0
+    diff = max(float(np.nanmax(np.abs(np.asarray(s, dtype=float) - first))) for s in series[1:])
+    if diff > COINCIDE * span:
+        return None
+    names = ", ".join(labels[:-1]) + f" and {labels[-1]}"
+    return f"{names} coincide (largest difference {diff:.2g} {unit})"
+
+
+def _note(ax, text: str | None) -> None:
+    """Write a coincidence note under the axes' title."""
+    if text:
+        title = ax.get_title()
+        ax.set_title(f"{title}\n{text}" if title else text, fontsize=9)
+
+
+def _legend_outside(ax, handles, **kw) -> None:
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        fontsize=8,
+        frameon=False,
+        **kw,
+    )
+
+
+def _style_handles(labels: list[str]) -> list:
+    return [line(color="k", ls=ls, label=lb) for lb, ls in zip(labels, STYLES, strict=False)]
+
+
+def plot_hcf(results: list[Results], *, frame: str = "pelvis", labels=None, ax=None):
+    """HCF on the femur, components and magnitude (BW) over % stance.
+
+    One colour per component, one line style per result (``labels``, default each result's
+    mode).
+    """
     ax = _axes(ax)
-    styles = ["-", "--", ":", "-."]
-    colours = {"x": "tab:red", "y": "tab:green", "z": "tab:blue", "mag": "k"}
-    for res, ls in zip(results, styles, strict=False):
+    labels = _labels(results, labels)
+    mags = []
+    for res, ls in zip(results, STYLES, strict=False):
         v = (res.hcf_pelvis_n if frame == "pelvis" else res.hcf_femur_n) / res.body_weight_n
-        for i, a in enumerate("xyz"):
-            ax.plot(res.stance_pct, v[:, i], ls, color=colours[a], label=f"{a} ({res.mode})")
-        ax.plot(
-            res.stance_pct,
-            np.linalg.norm(v, axis=1),
-            ls,
-            color="k",
-            lw=2,
-            label=f"|HCF| ({res.mode})",
-        )
+        for i in range(3):
+            ax.plot(res.stance_pct, v[:, i], ls, color=COLOURS[i], lw=1.2)
+        mags.append(np.linalg.norm(v, axis=1))
+        ax.plot(res.stance_pct, mags[-1], ls, color="k", lw=2)
     ax.axhline(0, color="0.8", lw=0.5)
-    ax.set(xlabel="stance (%)", ylabel=f"HCF on femur, {frame} frame (BW)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.set(xlabel="stance (%)", ylabel=f"HCF on the femur, {frame} frame (BW)")
+    components = [
+        line(color=c, label=f"{d} (+{a})")
+        for c, d, a in zip(COLOURS, DIRECTIONS, "xyz", strict=True)
+    ] + [line(color="k", lw=2, label="|HCF|")]
+    _legend_outside(ax, components + (_style_handles(labels) if len(results) > 1 else []))
+    _note(ax, coincidence_note(mags, labels, "BW"))
     return ax
 
 
 def plot_muscle_forces(res: Results, *, n_major: int = 8, ax=None):
-    """Forces of the ``n_major`` muscle parts with the largest peaks (N)."""
+    """Forces (N) of the ``n_major`` muscle parts with the largest peaks, largest first."""
     ax = _axes(ax)
     forces = res.group_forces_n()
     order = np.argsort(forces.max(axis=0))[::-1][:n_major]
+    handles = []
     for j in order:
-        ax.plot(res.stance_pct, forces[:, j], label=res.group_names[j])
-    ax.set(xlabel="stance (%)", ylabel="muscle force (N)", title=f"major muscles ({res.mode})")
-    ax.legend(fontsize=7)
+        (line,) = ax.plot(res.stance_pct, forces[:, j], label=readable(res.group_names[j]))
+        handles.append(line)
+    ax.set(
+        xlabel="stance (%)",
+        ylabel="muscle force (N)",
+        title=f"the {len(order)} largest muscle forces ({res.mode})",
+    )
+    _legend_outside(ax, handles)
     return ax
 
 
-def plot_contact(results: list[Results], *, ax=None):
-    """Peak pressure (MPa, left axis) and contact area (mm², right axis) over % stance."""
+def plot_contact(results: list[Results], *, labels=None, ax=None):
+    """Peak pressure (MPa, left axis, red) and contact area (mm², right axis, blue) over %
+    stance; one line style per result."""
     ax = _axes(ax)
+    labels = _labels(results, labels)
     twin = ax.twinx()
-    for res, ls in zip(results, ["-", "--", ":"], strict=False):
-        ax.plot(
-            res.stance_pct,
-            res.peak_pressure_pa / 1e6,
-            ls,
-            color="tab:red",
-            label=f"peak pressure ({res.mode})",
+    pressure_colour, area_colour = "tab:red", "tab:blue"
+    peaks, areas = [], []
+    for res, ls in zip(results, STYLES, strict=False):
+        peaks.append(res.peak_pressure_pa / 1e6)
+        areas.append(res.contact_area_m2 * 1e6)
+        ax.plot(res.stance_pct, peaks[-1], ls, color=pressure_colour)
+        twin.plot(res.stance_pct, areas[-1], ls, color=area_colour)
+    ax.set_xlabel("stance (%)")
+    ax.set_ylabel("peak pressure (MPa)", color=pressure_colour)
+    ax.tick_params(axis="y", colors=pressure_colour)
+    twin.set_ylabel("contact area (mm²)", color=area_colour)
+    twin.tick_params(axis="y", colors=area_colour)
+    if len(results) > 1:
+        ax.legend(
+            handles=_style_handles(labels),
+            loc="lower center",
+            bbox_to_anchor=(0.5, 1.0),
+            ncol=len(results),
+            fontsize=8,
+            frameon=False,
         )
-        twin.plot(
-            res.stance_pct,
-            res.contact_area_m2 * 1e6,
-            ls,
-            color="tab:blue",
-            label=f"contact area ({res.mode})",
-        )
-    ax.set(xlabel="stance (%)", ylabel="peak pressure (MPa)")
-    twin.set_ylabel("contact area (mm²)")
-    lines = ax.get_lines() + twin.get_lines()
-    ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7)
+    notes = [
+        coincidence_note(peaks, labels, "MPa peak pressure"),
+        coincidence_note(areas, labels, "mm² contact area"),
+    ]
+    if all(notes):
+        diffs = [n.split("(largest difference ")[1].rstrip(")") for n in notes]
+        head = notes[0].split(" (largest")[0]
+        note = f"{head}\n(largest differences {diffs[0]}, {diffs[1]})"
+        ax.set_title(note, fontsize=9, pad=24 if len(results) > 1 else 6)
     return ax
 
 
-def plot_translation(results: list[Results], *, ax=None):
-    """Femoral-head translation components (mm) over % stance."""
+def plot_translation(results: list[Results], *, labels=None, ax=None):
+    """Femoral-head translation (mm) in the pelvis frame, named anatomically, over % stance."""
     ax = _axes(ax)
-    for res, ls in zip(results, ["-", "--", ":"], strict=False):
-        for i, (a, c) in enumerate(zip("xyz", ["tab:red", "tab:green", "tab:blue"], strict=True)):
-            ax.plot(
-                res.stance_pct,
-                res.translation_m[:, i] * 1e3,
-                ls,
-                color=c,
-                label=f"u_{a} ({res.mode})",
-            )
-    ax.set(xlabel="stance (%)", ylabel="head translation, pelvis frame (mm)")
-    ax.legend(fontsize=7, ncol=2)
+    labels = _labels(results, labels)
+    series = []
+    for res, ls in zip(results, STYLES, strict=False):
+        u = res.translation_m * 1e3
+        series.append(u)
+        for i in range(3):
+            ax.plot(res.stance_pct, u[:, i], ls, color=COLOURS[i])
+    ax.axhline(0, color="0.8", lw=0.5)
+    ax.set(xlabel="stance (%)", ylabel="femoral-head translation, pelvis frame (mm)")
+    components = [
+        line(color=c, label=f"{d} (+{a})")
+        for c, d, a in zip(COLOURS, DIRECTIONS, "xyz", strict=True)
+    ]
+    _legend_outside(ax, components + (_style_handles(labels) if len(results) > 1 else []))
+    _note(ax, coincidence_note(series, labels, "mm"))
     return ax
 
 
-def _map_coordinates(cartilage: Cartilage):
-    """Orthographic projection of the surface, seen from the head along the mean face normal."""
+def _map_frame(cartilage: Cartilage):
+    """Orthographic projection of the surface seen from the head along the mean face normal:
+    map coordinates (mm) and the anatomical names of the map's horizontal and vertical axes.
+
+    The horizontal axis is the anterior axis projected onto the view plane (the view from the
+    head into the cup is mostly superior, so it stays close to anterior); the vertical axis
+    completes a right-handed view (horizontal x vertical points back at the viewer).
+    """
     normals = cartilage.mesh.normals * cartilage.mesh.areas_m2[:, None]
     view = -normals.sum(axis=0)
     view /= np.linalg.norm(view)  # from the head towards the cup
-    up = np.array([0.0, 1.0, 0.0]) - view[1] * view
-    up /= np.linalg.norm(up)
-    right = np.cross(up, view)
+    right = np.array([1.0, 0.0, 0.0]) - view[0] * view
+    right /= np.linalg.norm(right)
+    up = np.cross(right, view)
     pts = cartilage.mesh.points_m - np.asarray(cartilage.head_centre_m)
-    return 1e3 * pts @ right, 1e3 * pts @ up
+    return 1e3 * pts @ right, 1e3 * pts @ up, _direction(right), _direction(up)
+
+
+def _direction(axis: np.ndarray) -> str:
+    """The anatomical name of a unit vector of the right-limb frames by its largest component
+    (``"anterior"``, ``"posterior"``, ...)."""
+    opposite = {"anterior": "posterior", "superior": "inferior", "lateral": "medial"}
+    i = int(np.argmax(np.abs(axis)))
+    return DIRECTIONS[i] if axis[i] > 0 else opposite[DIRECTIONS[i]]
 
 
 def plot_pressure_map(res: Results, cartilage: Cartilage, k: int, *, vmax=None, ax=None):
     """Pressure (MPa) on the acetabular surface at instant ``k``, seen from the head."""
+    from matplotlib.ticker import MaxNLocator
     from matplotlib.tri import Triangulation
 
     ax = _axes(ax)
-    x, y = _map_coordinates(cartilage)
+    x, y, horizontal, vertical = _map_frame(cartilage)
     tri = Triangulation(x, y, cartilage.mesh.faces)
     p = res.pressures_pa[k] / 1e6
     art = ax.tripcolor(
@@ -143,17 +255,22 @@ def plot_pressure_map(res: Results, cartilage: Cartilage, k: int, *, vmax=None, 
         edgecolors="none",
     )
     ax.set_aspect("equal")
+    ax.xaxis.set_major_locator(MaxNLocator(3))
+    ax.yaxis.set_major_locator(MaxNLocator(3))
     ax.set(
-        xlabel="in-plane (mm)",
-        ylabel="superior (mm)",
+        xlabel=f"{horizontal} (mm)",
+        ylabel=f"{vertical} (mm)",
         title=f"{res.stance_pct[k]:.0f} % stance, peak {p.max():.1f} MPa",
     )
     return ax, art
 
 
 def pressure_map_figure(res: Results, cartilage: Cartilage):
-    """Pressure maps at heel strike, weight acceptance, mid-stance, push-off and toe-off."""
-    fig, axes = pyplot().subplots(1, len(PHASES), figsize=(3.2 * len(PHASES), 3.4))
+    """Pressure maps at heel strike, weight acceptance, mid-stance, push-off and toe-off, seen
+    from the femoral head, on one colour scale."""
+    fig, axes = pyplot().subplots(
+        1, len(PHASES), figsize=(2.9 * len(PHASES), 3.3), sharex=True, sharey=True
+    )
     vmax = res.peak_pressure_pa.max() / 1e6
     art = None
     for i, (ax, (label, pct)) in enumerate(zip(axes, PHASES.items(), strict=True)):
@@ -165,7 +282,39 @@ def pressure_map_figure(res: Results, cartilage: Cartilage):
             f"{label}\n{res.stance_pct[k]:.0f} %, peak {res.pressures_pa[k].max() / 1e6:.1f} MPa",
             fontsize=9,
         )
+    fig.suptitle("acetabular pressure seen from the femoral head", fontsize=10)
     fig.colorbar(art, ax=axes, label="pressure (MPa)", shrink=0.8)
+    return fig
+
+
+def plot_emg_tracking(stance_pct, cmap, activations: dict, emg_a):
+    """Per EMG channel: the EMG-derived activation and each run's mean activation of the
+    channel's elements (``activations``: label -> instants x elements)."""
+    n = len(cmap.channels)
+    cols = min(n, 5)
+    rows = -(-n // cols)
+    fig, axes = pyplot().subplots(
+        rows, cols, figsize=(3.0 * cols, 2.4 * rows), squeeze=False, sharex=True, sharey=True
+    )
+    handles = [line(color="k", lw=2.5, alpha=0.5, label="from EMG")]
+    for c, (channel, elements) in enumerate(zip(cmap.channels, cmap.elements, strict=True)):
+        ax = axes.flat[c]
+        ax.plot(stance_pct, emg_a[:, c], "k", lw=2.5, alpha=0.5)
+        for i, a in enumerate(activations.values()):
+            ax.plot(stance_pct, a[:, list(elements)].mean(axis=1), f"C{i}", ls=STYLES[i % 4])
+        ax.set_title(channel, fontsize=9)
+        ax.set_ylim(-0.02, 1.02)
+    handles += [
+        line(color=f"C{i}", ls=STYLES[i % 4], label=label) for i, label in enumerate(activations)
+    ]
+    for ax in axes[-1]:
+        ax.set_xlabel("stance (%)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("activation")
+    for ax in axes.flat[n:]:
+        ax.axis("off")
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
     return fig
 
 

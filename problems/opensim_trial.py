@@ -12,21 +12,16 @@ mode is OpenSim-style static optimisation plus joint reaction. Outputs as the de
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from dataclasses import asdict
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script: make ``problems`` importable
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 from hipocp import cli
 from hipocp.generic.cartilage import generic_cartilage
-from hipocp.io import write_results, write_results_sto, write_summary
+from hipocp.io import write_results_sto, write_summary
 from hipocp.objectives import builtin_term
 from hipocp.opensim.stance import opensim_stance
-from hipocp.plots import plot_hcf, save
 from hipocp.problem import Problem
+from hipocp.report import summary_lines, write_pair, write_single
 from hipocp.solve import solve
 
 
@@ -106,38 +101,17 @@ def main(argv=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     progress = not args.no_progress
     if args.mode == "coupled":
-        from problems.walking_default import write_outputs
-
         coupled = solve(problem, progress=progress)
         uncoupled = solve(problem.with_mode("uncoupled"), progress=progress)
-        summary = write_outputs(coupled, uncoupled, problem, out, figures=not args.no_figures)
+        summary = write_pair(coupled, uncoupled, problem, out, figures=not args.no_figures)
         write_results_sto(coupled, out, prefix="coupled_")
     else:
         res = solve(problem, progress=progress)
-        write_results(res, out, prefix=f"{args.mode}_")
+        summary = write_single(res, out, figures=not args.no_figures)
         write_results_sto(res, out, prefix=f"{args.mode}_")
-        if not args.no_figures:
-            save(plot_hcf([res], frame="femur"), out / "hcf_femur.png")
-        summary = res.summary()
     summary["stance"] = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(info).items()}
     write_summary(summary, out / "summary.json")
-    print(
-        json.dumps(
-            {
-                k: summary.get(k)
-                for k in (
-                    "n_instants",
-                    "instants_solved",
-                    "instants_failed",
-                    "peak_hcf_bw",
-                    "peak_hcf_time_pct",
-                    "peak_pressure_mpa",
-                    "solve_time_s_total",
-                )
-            },
-            indent=2,
-        )
-    )
+    print("\n".join(summary_lines(summary, out)))
     return summary
 
 

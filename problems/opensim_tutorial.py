@@ -23,10 +23,11 @@ from hipocp.generic.cartilage import generic_cartilage
 from hipocp.io import write_results, write_summary
 from hipocp.objectives import builtin_term
 from hipocp.opensim.stance import opensim_stance
-from hipocp.plots import pyplot, save
+from hipocp.plots import save
 from hipocp.problem import Problem
 from hipocp.results import compare
 from hipocp.solve import solve
+from hipocp.studies.plots import plot_reaction_agreement
 from hipocp.studies.validation import reaction_agreement, read_reference_reaction
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,51 +57,6 @@ def tutorial_problem(data_dir: Path, *, n_instants=81, equilibrium="leg", inerti
         name=f"subject01_walk1_{equilibrium}",
     ).with_options(reserve_weight=1e6)
     return problem, info
-
-
-def plot_agreement(runs: dict, ref_t, ref_f, bw, ax=None):
-    """HCF magnitude and components (BW, femur frame) of hipocp runs and OpenSim."""
-    if ax is None:
-        _, ax = pyplot().subplots(figsize=(7, 4.5))
-    colours = {"x": "tab:red", "y": "tab:green", "z": "tab:blue"}
-    any_res = next(iter(runs.values()))
-    mask = (ref_t >= any_res.time_s[0]) & (ref_t <= any_res.time_s[-1])
-    for i, a in enumerate("xyz"):
-        ax.plot(
-            ref_t[mask],
-            ref_f[mask, i] / bw,
-            color=colours[a],
-            lw=3,
-            alpha=0.35,
-            label=f"OpenSim {a}",
-        )
-    ax.plot(
-        ref_t[mask],
-        np.linalg.norm(ref_f[mask], axis=1) / bw,
-        color="k",
-        lw=4,
-        alpha=0.3,
-        label="OpenSim |F|",
-    )
-    for (label, res), ls in zip(runs.items(), ["-", "--", ":"], strict=False):
-        v = res.hcf_femur_n / bw
-        for i, a in enumerate("xyz"):
-            ax.plot(res.time_s, v[:, i], ls, color=colours[a], lw=1.2)
-        ax.plot(
-            res.time_s,
-            np.linalg.norm(v, axis=1),
-            ls,
-            color="k",
-            lw=1.5,
-            label=f"hipocp {label} |F|",
-        )
-    ax.set(
-        xlabel="time (s)",
-        ylabel="right hip reaction on the femur, femur frame (BW)",
-        title="subject01 walk 1, right stance",
-    )
-    ax.legend(fontsize=7, ncol=2)
-    return ax
 
 
 def main(argv=None) -> dict:
@@ -154,7 +110,10 @@ def main(argv=None) -> dict:
             "rigid, hip only": runs["rigid, hip only, inertia"],
             "coupled, whole leg": coupled,
         }
-        save(plot_agreement(runs_plot, ref_t, ref_f, best.body_weight_n), out / "agreement.png")
+        fig = plot_reaction_agreement(
+            runs_plot, ref_t, ref_f, title="subject01 walk 1, right stance: hipocp and OpenSim"
+        )
+        save(fig, out / "agreement.png")
     summary["stance_s"] = [info.start_s, info.end_s]
     write_summary(summary, out / "summary.json")
     print(json.dumps(summary, indent=2, default=str))

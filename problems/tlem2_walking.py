@@ -16,23 +16,16 @@ comparison); with ``--mode`` only that mode is solved and written.
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script: make ``problems`` importable
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 from hipocp import cli
-from hipocp.io import write_results, write_summary
 from hipocp.nlp import MODES
-from hipocp.plots import plot_hcf, plot_muscle_forces, save
 from hipocp.problem import Problem, default_problem
+from hipocp.report import summary_lines, write_pair, write_single
 from hipocp.solve import solve
 from hipocp.tlem.model import tlem2_model
-from problems.walking_default import SUMMARY_KEYS, write_outputs
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -70,26 +63,16 @@ def main(argv=None) -> dict:
     if args.mode is None:
         coupled = solve(problem, progress=progress)
         uncoupled = solve(problem.with_mode("uncoupled"), progress=progress)
-        summary = write_outputs(coupled, uncoupled, problem, args.out, figures=not args.no_figures)
-        failed = summary["instants_failed"] + summary["uncoupled"]["instants_failed"]
+        summary = write_pair(coupled, uncoupled, problem, args.out, figures=not args.no_figures)
     else:
         single = problem.with_mode(args.mode)
         if args.mode == "rigid":  # no contact model: no pressures to report
             single = replace(single, cartilage=None)
-        res = solve(single, progress=progress)
-        args.out.mkdir(parents=True, exist_ok=True)
-        write_results(res, args.out, prefix=f"{args.mode}_")
-        summary = res.summary()
-        if not args.no_figures:
-            save(plot_hcf([res]), args.out / "hcf.png")
-            save(plot_muscle_forces(res), args.out / "muscle_forces.png")
-        failed = summary["instants_failed"]
+        summary = write_single(
+            solve(single, progress=progress), args.out, figures=not args.no_figures
+        )
     summary["wall_time_s"] = time.perf_counter() - t0
-    write_summary(summary, args.out / "summary.json")
-    print(json.dumps({k: summary[k] for k in SUMMARY_KEYS if k in summary}, indent=2))
-    print(f"results written to {args.out}")
-    if failed:
-        print("some instants failed; see *_solver.csv and summary.json", file=sys.stderr)
+    print("\n".join(summary_lines(summary, args.out)))
     return summary
 
 

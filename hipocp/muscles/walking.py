@@ -1,0 +1,470 @@
+"""Hill-type muscles on walking stances: against ideal muscles, and informed by EMG.
+
+Two studies, each writing its tables, figure and ``summary.json`` to a folder and returning
+the summary:
+
+* :func:`hill_vs_ideal` on the default stance: ideal muscles (static optimisation, force
+  bounded by ``f_max``) against Hill-type muscles with a rigid and a compliant tendon, without
+  and with activation dynamics. It reports how the HCF and the major muscles change, the
+  instants at a force-length-velocity bound, the smoothness of the activations and the
+  equilibrium at every instant.
+* :func:`emg_walking` on a walking trial with EMG (an OpenSim model, kinematics, GRF and EMG
+  ``.mot`` files and no ExternalLoads file): the right foot's plate is inferred
+  (:func:`hipocp.opensim.plates.foot_plates`), then the right stance is solved with ideal
+  muscles, with Hill-type muscles and activation dynamics (effort only), and with a term that
+  tracks the EMG-derived activations. It reports the tracking error per channel and what
+  tracking costs in HCF.
+
+:func:`summary_lines` turns either summary into a few lines for a terminal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from hipocp.export.loads import stance_geometry, write_stance_geometry
+from hipocp.io import write_results, write_summary, write_table
+from hipocp.muscles import emg, hill
+from hipocp.objectives import builtin_term
+from hipocp.problem import Problem, default_problem
+from hipocp.results import Results
+from hipocp.solve import solve
+
+HIP_CHANNELS = {
+    "GluMed_r": ["glut_med1_r", "glut_med2_r", "glut_med3_r"],
+    "RF_r": ["rect_fem_r"],
+    "HamM_r": ["semimem_r", "semiten_r"],
+    "HamL_r": ["bifemlh_r"],
+}
+"""Right-side EMG channels of the walking recording with a hip-crossing muscle of gait2392."""
+
+LEG_CHANNELS = {
+    "VL_r": ["vas_lat_r"],
+    "VM_r": ["vas_med_r"],
+    "GL_r": ["lat_gas_r"],
+    "Sol_r": ["soleus_r"],
+    "TA_r": ["tib_ant_r"],
+    "PerL_r": ["per_long_r"],
+}
+"""Right-side channels of muscles below the hip (tracked with whole-leg equilibrium)."""
+
+
+HILL_RUNS = ("hill_rigid", "hill_rigid_dynamics", "hill_compliant", "hill_compliant_dynamics")
+"""The Hill-type runs of :func:`hill_vs_ideal`: rigid or compliant tendon, with or without
+activation dynamics."""
+
+
+def run_label(key: str) -> str:
+    """A figure label of a run key: ``hill_emg_w10`` -> ``Hill-type + EMG tracking (w = 10)``."""
+    if key == "hill":
+        return "Hill-type, effort only"
+    if key.startswith("hill_emg_w"):
+        return f"Hill-type + EMG tracking (w = {key.removeprefix('hill_emg_w')})"
+    return key
+
+
+# --------------------------------------------------------------------------- measures
+
+
+def smoothness(activations: np.ndarray, time_s: np.ndarray) -> dict:
+    """How smooth activation series (instants x elements) are: mean total variation per
+    element, RMS and 99th-percentile rate (1/s), largest rise and decay rates (1/s) and RMS
+    second difference (1/s²)."""
+    dt = np.diff(time_s)[:, None]
+    rate = np.diff(activations, axis=0) / dt
+    second = np.diff(rate, axis=0) / dt[1:]
+    return {
+        "total_variation_per_element": float(np.abs(np.diff(activations, axis=0)).sum(0).mean()),
+        "rms_rate_per_s": float(np.sqrt(np.mean(rate**2))),
+        "p99_abs_rate_per_s": float(np.percentile(np.abs(rate), 99)),
+        "max_rise_rate_per_s": float(rate.max()),
+        "max_decay_rate_per_s": float(-rate.min()),
+        "rms_second_difference_per_s2": float(np.sqrt(np.mean(second**2))),
+    }
+
+
+def hill_state(hs: hill.HillStance) -> dict:
+    """Ranges of the normalised fibre length, velocity and force-velocity factor over the
+    stance, the largest total passive force (N) and the stance's notes."""
+
+    def span(a):
+        return [float(a.min()), float(a.max())]
+
+    return {
+        "fibre_length_norm_range": span(hs.fibre_length_norm),
+        "fibre_velocity_norm_range": span(hs.fibre_velocity_norm),
+        "force_velocity_range": span(hs.force_velocity),
+        "passive_force_total_max_n": float(hs.passive_n.sum(axis=1).max()),
+        "notes": list(hs.notes),
+    }
+
+
+def dynamics_activity(bounds: hill.HillBounds, activations, *, tol: float = 1e-6) -> dict:
+    """Element-instants whose activation sits at the lower or upper activation-dynamics bound
+    (counted only where that bound is tighter than ``[a_min, 1]``)."""
+    lo = np.array([entry[1] for entry in bounds.log])
+    hi = np.array([entry[2] for entry in bounds.log])
+    a = np.asarray(activations)
+    at_lo = (lo > bounds.a_min + tol) & (a <= lo + tol)
+    at_hi = (hi < 1 - tol) & (a >= hi - tol)
+    return {"lower": int(at_lo.sum()), "upper": int(at_hi.sum())}
+
+
+def hcf_change(a: Results, b: Results) -> dict:
+    """|HCF| of ``b`` against ``a``: both peaks (BW), the peak's change (% of ``a``'s) and the
+    largest change of the HCF vector over stance (% of ``a``'s peak, and BW)."""
+    bw = a.body_weight_n
+    peak_a, peak_b = a.hcf_magnitude_n.max(), b.hcf_magnitude_n.max()
+    diff = np.linalg.norm(b.hcf_pelvis_n - a.hcf_pelvis_n, axis=1)
+    return {
+        "peak_hcf_bw": [float(peak_a / bw), float(peak_b / bw)],
+        "peak_change_pct": float(100 * (peak_b / peak_a - 1)),
+        "max_vector_change_pct_of_peak": float(100 * diff.max() / peak_a),
+        "max_vector_change_bw": float(diff.max() / bw),
+    }
+
+
+def major_muscles(a: Results, b: Results, *, share: float = 0.05) -> dict:
+    """Peak force (N) in ``a`` and ``b`` of each muscle part whose peak exceeds ``share`` of
+    body weight in either, and its change (%)."""
+    fa, fb = a.group_forces_n(), b.group_forces_n()
+    out = {}
+    for j, name in enumerate(a.group_names):
+        pa, pb = fa[:, j].max(), fb[:, j].max()
+        if max(pa, pb) > share * a.body_weight_n:
+            out[name] = {"peak_n": [float(pa), float(pb)], "change_pct": float(100 * (pb / pa - 1))}
+    return out
+
+
+def equilibrium_summary(res: Results) -> dict:
+    """Instants solved and failed and the largest recomputed residuals (BW, BW·m)."""
+    s = res.summary()
+    keys = ("instants_solved", "instants_failed", "max_force_residual_bw")
+    return {k: s[k] for k in keys} | {"max_moment_residual_bwm": s["max_moment_residual_bwm"]}
+
+
+def write_activations(out: Path, name: str, res: Results, hs: hill.HillStance) -> Path:
+    """``{name}_activations.csv``: the Hill-type activation of every element per instant."""
+    return write_table(
+        Path(out) / f"{name}_activations.csv",
+        ["time_s", "stance_pct"] + list(res.muscle_names),
+        np.column_stack([res.time_s, res.stance_pct, hs.activations(res.forces_n)]).tolist(),
+    )
+
+
+def write_hip_angles(out: Path, prefix: str, res: Results) -> Path:
+    """``{prefix}hip_angles.csv``: flexion, adduction and rotation (rad) per instant."""
+    return write_table(
+        Path(out) / f"{prefix}hip_angles.csv",
+        ["time_s", "stance_pct", "hip_flexion_rad", "hip_adduction_rad", "hip_rotation_rad"],
+        np.column_stack([res.time_s, res.stance_pct, res.hip_angles_rad]).tolist(),
+    )
+
+
+# --------------------------------------------------------------------------- default stance
+
+
+def hill_vs_ideal(
+    out,
+    *,
+    n_instants: int = 101,
+    curves: str = "cardiff",
+    mode: str = "rigid",
+    reference: str = "walking",
+    progress: bool = True,
+) -> dict:
+    """Ideal against Hill-type muscles on the default stance; writes to ``out``.
+
+    Parameters
+    ----------
+    out : output folder (tables per run, activations, hip angles, geometry, ``hcf.png``,
+        ``summary.json``).
+    n_instants : instants over stance.
+    curves : Hill-type curve set (:data:`hipocp.muscles.hill.CURVE_SETS`).
+    mode : ``"rigid"`` or ``"coupled"``.
+    reference : pose at which the generic model's optimal fibre lengths are set: ``"walking"``
+        (15° hip and knee flexion) or ``"neutral"`` (standing).
+    progress : show a progress bar per solve.
+    """
+    from hipocp.plots import plot_hcf, save
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    curve_set = hill.curve_set(curves)
+    problem = default_problem(n_instants=n_instants, mode=mode)
+    trial = problem.trial.resampled(n_instants)
+    pose = None if reference == "walking" else ((0.0, 0.0, 0.0), 0.0, 0.0)
+    params = hill.generic_parameters(problem.model, reference_pose=pose)
+    lengths = hill.generic_musculotendon_lengths(problem.model, trial)
+    ideal = solve(problem.with_objective(builtin_term("activation_squared")), progress=progress)
+    summary = {
+        "study": "hill_vs_ideal",
+        "n_instants": n_instants,
+        "mode": mode,
+        "curves": curve_set.name,
+        "curves_unverified": list(curve_set.unverified),
+        "muscle_parameters": params.source,
+        "ideal": equilibrium_summary(ideal),
+    }
+    runs = {"ideal": ideal}
+    for tendon in ("rigid", "compliant"):
+        hs = hill.hill_stance(params, lengths, trial.time_s, curves=curve_set, tendon=tendon)
+        hp = hill.with_hill(problem, hs)
+        for dynamics in (False, True):
+            key = f"hill_{tendon}{'_dynamics' if dynamics else ''}"
+            bounds = hill.HillBounds(hs, dynamics=dynamics)
+            res = solve(hp, force_bounds=bounds, progress=progress)
+            runs[key] = res
+            a = hs.activations(res.forces_n)
+            at_max = hill.at_bound(hs, res.forces_n)
+            summary[key] = {
+                "max_fraction_of_flv_maximum": float((res.forces_n / hs.upper_n).max()),
+                "element_instants_at_dynamics_bounds": dynamics_activity(bounds, a),
+                "equilibrium": equilibrium_summary(res),
+                "vs_ideal_hcf": hcf_change(ideal, res),
+                "vs_ideal_major_muscles": major_muscles(ideal, res),
+                "instants_with_an_element_at_its_flv_maximum": int(at_max.any(axis=1).sum()),
+                "element_instants_at_flv_maximum": int(at_max.sum()),
+                "element_instants_at_passive_force": int((a < 1e-6).sum()),
+                "hill_state": hill_state(hs),
+                "smoothness": smoothness(a, hs.time_s),
+            }
+            write_results(res, out, prefix=f"{key}_")
+            write_activations(out, key, res, hs)
+    write_results(ideal, out, prefix="ideal_")
+    write_hip_angles(out, "", ideal)
+    segments = [m.path[m.crossing_index].segment for m in problem.model.muscles]
+    loads = hill.stance_loads(problem)
+    write_stance_geometry(
+        stance_geometry(loads, ideal.muscle_names, segments, ideal.muscle_groups), out
+    )
+    shown = {
+        "ideal muscles": runs["ideal"],
+        "Hill-type, rigid tendon": runs["hill_rigid"],
+        "Hill-type, rigid tendon, activation dynamics": runs["hill_rigid_dynamics"],
+    }
+    save(plot_hcf(list(shown.values()), labels=list(shown)), out / "hcf.png")
+    write_summary(summary, out / "summary.json")
+    return summary
+
+
+# --------------------------------------------------------------------------- EMG trial
+
+
+def emg_walking(
+    data_dir,
+    out,
+    *,
+    n_instants: int = 101,
+    curves: str = "cardiff",
+    tendon: str = "rigid",
+    mode: str = "rigid",
+    equilibrium: str = "leg",
+    weights: tuple[float, ...] = (1.0, 10.0, 100.0),
+    delay_s: float = 0.0,
+    lowpass_hz: float = 20.0,
+    progress: bool = True,
+) -> dict:
+    """Ideal, Hill-type and EMG-tracking solves of the right stance of an EMG walking trial.
+
+    Parameters
+    ----------
+    data_dir : folder with ``ScaledModel.osim``, ``IK_gait.mot``, ``GRF_gait.mot`` and
+        ``EMG_gait.mot``.
+    out : output folder; the inferred ``external_loads_right.xml`` is written there too.
+    n_instants : instants over the right stance.
+    curves, tendon : Hill-type curve set and tendon (``"rigid"`` or ``"compliant"``).
+    mode : ``"rigid"`` or ``"coupled"`` (generic cartilage).
+    equilibrium : ``"hip"`` or ``"leg"`` (the leg's channels are tracked only with ``"leg"``).
+    weights : weight of the EMG tracking term, one solve each.
+    delay_s : electromechanical delay of the EMG (s).
+    lowpass_hz : cut-off of the EMG envelope (Hz).
+    progress : show a progress bar per solve.
+    """
+    from hipocp.generic.cartilage import generic_cartilage
+    from hipocp.opensim.kinematics import read_osim
+    from hipocp.opensim.plates import foot_plates, write_external_loads
+    from hipocp.opensim.stance import opensim_stance
+    from hipocp.plots import plot_emg_tracking, save
+
+    data, out = Path(data_dir), Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    model_path, kin_path = data / "ScaledModel.osim", data / "IK_gait.mot"
+    grf_path, emg_path = data / "GRF_gait.mot", data / "EMG_gait.mot"
+    plates = foot_plates(model_path, kin_path, grf_path)
+    xml = write_external_loads(out / "external_loads_right.xml", plates["r"], grf_path)
+    muscles, stance, info = opensim_stance(
+        model_path,
+        kin_path,
+        xml,
+        grf_path=grf_path,
+        n_instants=n_instants,
+        equilibrium=equilibrium,
+    )
+    osim = read_osim(model_path)
+    names = muscles.muscle_names
+    curve_set = hill.curve_set(curves)
+    params = hill.osim_parameters(osim, names)
+    lengths = hill.osim_musculotendon_lengths(osim, kin_path, stance.time_s, names)
+    hs = hill.hill_stance(params, lengths, stance.time_s, curves=curve_set, tendon=tendon)
+    problem = Problem(
+        model=muscles,
+        trial=stance,
+        cartilage=generic_cartilage() if mode == "coupled" else None,
+        mode=mode,
+        n_instants=n_instants,
+        terms=(builtin_term("activation_squared"),),
+        name=kin_path.stem,
+    )
+    if equilibrium == "leg":
+        problem = problem.with_options(reserve_weight=1e6)
+
+    recording = emg.read_emg(emg_path)
+    mapping = HIP_CHANNELS | (LEG_CHANNELS if equilibrium == "leg" else {})
+    cmap = emg.map_channels(mapping, names, available=recording.channels)
+    envelope = emg.process_emg(recording, channels=cmap.channels, lowpass_hz=lowpass_hz)
+    emg_a = emg.emg_activations(
+        envelope, cmap.channels, stance.time_s, curves=curve_set, delay_s=delay_s
+    )
+
+    ideal = solve(problem, progress=progress)
+    effort = hill.with_hill(problem, hs)
+    runs = {"ideal": ideal}
+    runs["hill"] = solve(effort, force_bounds=hill.HillBounds(hs, dynamics=True), progress=progress)
+    targets = emg.emg_targets(cmap, emg_a)
+    for w in weights:
+        tracking = hill.with_hill(
+            problem, hs, terms=(*effort.terms, emg.emg_tracking_term(cmap, weight=w))
+        )
+        tracking = replace(
+            tracking,
+            parameter_values=tracking.parameter_values | {"emg_target": targets},
+            name=f"{problem.name}_hill_emg_w{w:g}",
+        )
+        bounds = hill.HillBounds(hs, dynamics=True)
+        runs[f"hill_emg_w{w:g}"] = solve(tracking, force_bounds=bounds, progress=progress)
+
+    act = {k: hs.activations(r.forces_n) for k, r in runs.items()}
+    ideal_a = ideal.forces_n / np.array([ld.f_max_n for ld in stance.loads])
+    hill_runs = [k for k in runs if k.startswith("hill")]
+    errors = {"ideal (f / f_max)": emg.tracking_error(cmap, ideal_a, emg_a)}
+    errors |= {k: emg.tracking_error(cmap, act[k], emg_a) for k in hill_runs}
+    peak_grf_bw = max(ld.grf_n[1] for ld in stance.loads) / (muscles.body_mass_kg * 9.81)
+    summary = {
+        "study": "emg_walking",
+        "stance": {
+            "start_s": info.start_s,
+            "end_s": info.end_s,
+            "right_plate_prefix": plates["r"] or "(none)",
+            "plate_distances_m": plates["distances_m"],
+            "peak_vertical_grf_bw": float(peak_grf_bw),
+            "equilibrium": equilibrium,
+            "mode": mode,
+            "n_instants": n_instants,
+        },
+        "curves": curve_set.name,
+        "curves_unverified": list(curve_set.unverified),
+        "tendon": tendon,
+        "hill_state": hill_state(hs),
+        "emg": {
+            "channels": {c: list(m) for c, m in mapping.items()},
+            "band_hz": envelope.band_hz,
+            "lowpass_hz": envelope.lowpass_hz,
+            "normalised_to": "maximum over the whole recording",
+            "delay_s": delay_s,
+            "tracking_weights": list(weights),
+        },
+        "tracking_error": errors,
+        "mean_rms_tracking_error": {
+            k: float(np.mean([e["rms_error"] for e in v.values()])) for k, v in errors.items()
+        },
+        "hcf": {"hill_vs_ideal": hcf_change(ideal, runs["hill"])}
+        | {f"{k}_vs_hill": hcf_change(runs["hill"], runs[k]) for k in hill_runs[1:]},
+        "major_muscles_vs_hill": {k: major_muscles(runs["hill"], runs[k]) for k in hill_runs[1:]},
+        "instants_with_an_element_at_its_flv_maximum": {
+            k: int(hill.at_bound(hs, runs[k].forces_n).any(axis=1).sum()) for k in hill_runs
+        },
+        "equilibrium": {k: equilibrium_summary(r) for k, r in runs.items()},
+        "effort_term_mean": {
+            k: float(np.mean([rec.terms["activation_squared"] for rec in r.records]))
+            for k, r in runs.items()
+        },
+    }
+    warnings = []
+    if peak_grf_bw < 1.0:
+        warnings.append(
+            f"peak vertical GRF {peak_grf_bw:.2f} BW is below body weight (the data folder's "
+            "README warns of it): loads may be under-estimated"
+        )
+    saturated = summary["instants_with_an_element_at_its_flv_maximum"]["hill"]
+    if saturated:
+        warnings.append(
+            f"{saturated} of {n_instants} instants have a Hill-type element at its "
+            "force-length-velocity maximum (effort only): the model is short of strength there"
+        )
+    summary["warnings"] = warnings
+    for key, res in runs.items():
+        write_results(res, out, prefix=f"{key}_")
+        write_hip_angles(out, f"{key}_", res)
+        write_activations(out, key, res, hs)
+    write_table(
+        out / "emg_activations.csv",
+        ["time_s", "stance_pct"] + list(cmap.channels),
+        np.column_stack([stance.time_s, stance.stance_pct, emg_a]).tolist(),
+    )
+    segments = []  # the body each hip-crossing element reaches the leg on ("none" below the hip)
+    leg = osim.descendants(osim.joint("hip_r").child.body)
+    for n, crosses in zip(names, muscles.crosses_hip, strict=True):
+        body = next((p.frame.body for p in osim.muscle(n).path if p.frame.body in leg), "")
+        segments.append("none" if not crosses else "femur" if body.startswith("femur") else body)
+    write_stance_geometry(stance_geometry(stance, names, segments), out)
+    tracked = {run_label(k): act[k] for k in hill_runs}
+    save(plot_emg_tracking(stance.stance_pct, cmap, tracked, emg_a), out / "emg_tracking.png")
+    write_summary(summary, out / "summary.json")
+    return summary
+
+
+# --------------------------------------------------------------------------- terminal
+
+
+def summary_lines(summary: dict) -> list[str]:
+    """A few lines for a terminal of a :func:`hill_vs_ideal` or :func:`emg_walking` summary."""
+    lines = []
+    if summary.get("study") == "hill_vs_ideal":
+        ideal = summary["ideal"]
+        lines.append(
+            f"{summary['n_instants']} instants, {summary['mode']}, curves {summary['curves']}; "
+            f"ideal muscles: {ideal['instants_solved']} solved"
+        )
+        for key in (
+            "hill_rigid",
+            "hill_rigid_dynamics",
+            "hill_compliant",
+            "hill_compliant_dynamics",
+        ):
+            run = summary[key]
+            change = run["vs_ideal_hcf"]
+            lines.append(
+                f"  {key:<24} peak HCF {change['peak_hcf_bw'][1]:.2f} BW "
+                f"({change['peak_change_pct']:+.1f} % vs ideal), "
+                f"{run['instants_with_an_element_at_its_flv_maximum']} instants at an FLV maximum, "
+                f"{run['equilibrium']['instants_solved']} solved"
+            )
+    else:
+        stance = summary["stance"]
+        lines.append(
+            f"right stance {stance['start_s']:.3f}-{stance['end_s']:.3f} s, "
+            f"{stance['n_instants']} instants, {stance['mode']}, {stance['equilibrium']} "
+            f"equilibrium, {len(summary['emg']['channels'])} EMG channels"
+        )
+        for key, err in summary["mean_rms_tracking_error"].items():
+            solved = summary["equilibrium"].get(key, {}).get("instants_solved")
+            tail = f", {solved} solved" if solved is not None else ""
+            lines.append(f"  {key:<20} mean RMS tracking error {err:.3f}{tail}")
+        for key, change in summary["hcf"].items():
+            lines.append(f"  HCF {key:<20} peak {change['peak_change_pct']:+.1f} %")
+    lines += [f"warning: {w}" for w in summary.get("warnings", [])]
+    return lines

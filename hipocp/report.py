@@ -1,0 +1,110 @@
+"""The outputs of a stance solve: the output folder of a run, and its terminal summary.
+
+:func:`write_pair` writes the coupled and uncoupled solutions of one problem (tables,
+``summary.json``, figures, the pressure series), :func:`write_single` one solution of any
+mode; :func:`summary_lines` gives the few lines a problem script prints.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hipocp.cli import outcome_code
+from hipocp.io import write_pressure_series, write_results, write_summary
+from hipocp.problem import Problem
+from hipocp.results import Results, compare
+
+
+def write_pair(
+    coupled: Results, uncoupled: Results, problem: Problem, out, *, figures: bool = True
+) -> dict:
+    """Tables, summary, figures and pressure series of a coupled/uncoupled pair in ``out``.
+
+    Returns the summary: the coupled run's, the coupled-versus-uncoupled differences, and the
+    uncoupled run's under ``"uncoupled"``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_results(coupled, out, prefix="coupled_")
+    write_results(uncoupled, out, prefix="uncoupled_")
+    write_pressure_series(coupled, problem.cartilage, out / "pressure_series")
+    summary = coupled.summary() | compare(coupled, uncoupled)
+    summary["uncoupled"] = uncoupled.summary()
+    summary["exit_code"] = outcome_code(summary, summary["uncoupled"])
+    if figures:
+        from hipocp.plots import (
+            plot_contact,
+            plot_hcf,
+            plot_muscle_forces,
+            plot_translation,
+            pressure_map_figure,
+            save,
+        )
+
+        pair = [coupled, uncoupled]
+        save(plot_hcf(pair), out / "hcf.png")
+        save(plot_hcf(pair, frame="femur"), out / "hcf_femur.png")
+        save(plot_muscle_forces(coupled), out / "muscle_forces.png")
+        save(plot_contact(pair), out / "contact.png")
+        save(plot_translation(pair), out / "head_translation.png")
+        save(pressure_map_figure(coupled, problem.cartilage), out / "pressure_maps.png")
+    write_summary(summary, out / "summary.json")
+    return summary
+
+
+def write_single(res: Results, out, *, figures: bool = True) -> dict:
+    """Tables (prefixed by the mode), ``summary.json`` and the HCF and muscle-force figures of
+    one solution in ``out``; returns its summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_results(res, out, prefix=f"{res.mode}_")
+    summary = res.summary()
+    summary["exit_code"] = outcome_code(summary)
+    if figures:
+        from hipocp.plots import plot_hcf, plot_muscle_forces, save
+
+        save(plot_hcf([res]), out / "hcf.png")
+        save(plot_hcf([res], frame="femur"), out / "hcf_femur.png")
+        save(plot_muscle_forces(res), out / "muscle_forces.png")
+    write_summary(summary, out / "summary.json")
+    return summary
+
+
+def _solved(summary: dict) -> str:
+    text = f"{summary['mode']} {summary['instants_solved']}/{summary['n_instants']} solved"
+    return text + (f" ({summary['instants_failed']} FAILED)" if summary["instants_failed"] else "")
+
+
+def summary_lines(summary: dict, out=None) -> list[str]:
+    """A few lines for a terminal of a :func:`write_pair` or :func:`write_single` summary:
+    instants solved, peaks, coupled-versus-uncoupled differences, time, where the results
+    are."""
+    runs = [summary] + ([summary["uncoupled"]] if "uncoupled" in summary else [])
+    lines = [
+        f"{summary.get('problem', '')}: {summary['n_muscle_elements']} muscle elements, "
+        + "; ".join(_solved(s) for s in runs)
+    ]
+    peaks = f"peak HCF {summary['peak_hcf_bw']:.2f} BW at {summary['peak_hcf_time_pct']:.0f} %"
+    if summary.get("peak_pressure_mpa") is not None:
+        peaks += (
+            f", peak pressure {summary['peak_pressure_mpa']:.2f} MPa, contact area up to "
+            f"{summary['max_contact_area_mm2']:.0f} mm², head translation up to "
+            f"{summary['max_head_translation_mm']:.2f} mm"
+        )
+    lines.append(peaks)
+    if "coupled_vs_uncoupled_hcf_max_diff_pct" in summary:
+        lines.append(
+            "coupled vs uncoupled: HCF within "
+            f"{summary['coupled_vs_uncoupled_hcf_max_diff_pct']:.2g} %, muscle forces within "
+            f"{summary['coupled_vs_uncoupled_muscle_max_diff_pct']:.2g} %"
+        )
+    timing = f"solve {summary['solve_time_s_total']:.2f} s"
+    timing += f" ({summary['solve_time_ms_median']:.1f} ms median per instant)"
+    if "wall_time_s" in summary:
+        timing += f", {summary['wall_time_s']:.1f} s in all"
+    lines.append(timing)
+    if out is not None:
+        lines.append(f"results in {out} (summary.json)")
+    if any(s["instants_failed"] for s in runs):
+        lines.append("some instants failed: see *_solver.csv and summary.json")
+    return lines
