@@ -44,8 +44,9 @@ def pyplot():
 
 def line(**kw):
     """A legend entry: a :class:`matplotlib.lines.Line2D` with no data."""
+    from matplotlib.lines import Line2D
 
-    return line(**kw)
+    return Line2D([], [], **kw)
 
 
 def _axes(ax, figsize=(6.5, 4)):
