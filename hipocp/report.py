@@ -75,36 +75,40 @@ def _solved(summary: dict) -> str:
     return text + (f" ({summary['instants_failed']} FAILED)" if summary["instants_failed"] else "")
 
 
+def _f(value, spec: str) -> str:
+    """``value`` formatted, or ``"n/a"`` where the summary has none (no solved instant)."""
+    return "n/a" if value is None else format(value, spec)
+
+
 def summary_lines(summary: dict, out=None) -> list[str]:
     """A few lines for a terminal of a :func:`write_pair` or :func:`write_single` summary:
-    instants solved, peaks, coupled-versus-uncoupled differences, time, where the results
-    are."""
-    runs = [summary] + ([summary["uncoupled"]] if "uncoupled" in summary else [])
+    instants solved, peaks over the solved instants, coupled-versus-uncoupled differences,
+    time, where the results are."""
+    s = summary
+    runs = [s] + ([s["uncoupled"]] if "uncoupled" in s else [])
     lines = [
-        f"{summary.get('problem', '')}: {summary['n_muscle_elements']} muscle elements, "
-        + "; ".join(_solved(s) for s in runs)
+        f"{s.get('problem', '')}: {s['n_muscle_elements']} muscle elements, "
+        + "; ".join(_solved(r) for r in runs)
     ]
-    peaks = f"peak HCF {summary['peak_hcf_bw']:.2f} BW at {summary['peak_hcf_time_pct']:.0f} %"
-    if summary.get("peak_pressure_mpa") is not None:
+    peaks = f"peak HCF {_f(s['peak_hcf_bw'], '.2f')} BW at {_f(s['peak_hcf_time_pct'], '.0f')} %"
+    if s.get("n_contact_faces"):
         peaks += (
-            f", peak pressure {summary['peak_pressure_mpa']:.2f} MPa, contact area up to "
-            f"{summary['max_contact_area_mm2']:.0f} mm², head translation up to "
-            f"{summary['max_head_translation_mm']:.2f} mm"
+            f", peak pressure {_f(s.get('peak_pressure_mpa'), '.2f')} MPa, contact area up to "
+            f"{_f(s.get('max_contact_area_mm2'), '.0f')} mm², head translation up to "
+            f"{_f(s.get('max_head_translation_mm'), '.2f')} mm"
         )
     lines.append(peaks)
-    if "coupled_vs_uncoupled_hcf_max_diff_pct" in summary:
+    if "coupled_vs_uncoupled_hcf_max_diff_pct" in s:
         lines.append(
             "coupled vs uncoupled: HCF within "
-            f"{summary['coupled_vs_uncoupled_hcf_max_diff_pct']:.2g} %, muscle forces within "
-            f"{summary['coupled_vs_uncoupled_muscle_max_diff_pct']:.2g} %"
+            f"{_f(s['coupled_vs_uncoupled_hcf_max_diff_pct'], '.2g')} %, muscle forces within "
+            f"{_f(s.get('coupled_vs_uncoupled_muscle_max_diff_pct'), '.2g')} %"
         )
-    timing = f"solve {summary['solve_time_s_total']:.2f} s"
-    timing += f" ({summary['solve_time_ms_median']:.1f} ms median per instant)"
-    if "wall_time_s" in summary:
-        timing += f", {summary['wall_time_s']:.1f} s in all"
+    timing = f"solve {_f(s.get('solve_time_s_total'), '.2f')} s"
+    timing += f" ({_f(s.get('solve_time_ms_median'), '.1f')} ms median per instant)"
+    if "wall_time_s" in s:
+        timing += f", {s['wall_time_s']:.1f} s in all"
     lines.append(timing)
     if out is not None:
         lines.append(f"results in {out} (summary.json)")
-    if any(s["instants_failed"] for s in runs):
-        lines.append("some instants failed: see *_solver.csv and summary.json")
     return lines
