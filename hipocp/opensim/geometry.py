@@ -35,7 +35,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from hipocp.opensim.model import ConditionalPathPoint, MovingPathPoint, OsimModel, body_fixed_xyz
-from hipocp.opensim.wraps import INSIDE, MANDATORY, NO_WRAP, WRAPPED, check_supported, wrap_segments
+from hipocp.opensim.wraps import (
+    INSIDE,
+    MANDATORY,
+    NO_WRAP,
+    WRAPPED,
+    check_supported,
+    wrap_over,
+    wrap_segments,
+)
 
 log = logging.getLogger("hipocp")
 
@@ -114,15 +122,28 @@ def _rotations(axis, angle: np.ndarray) -> np.ndarray:
     )
 
 
-def body_transforms(model: OsimModel, q: Mapping[str, np.ndarray]) -> dict[str, tuple]:
+def body_transforms(
+    model: OsimModel, q: Mapping[str, np.ndarray], bodies: Iterable[str] | None = None
+) -> dict[str, tuple]:
     """Each body's ``(R, p)`` over the frames: rotations body-to-ground ``(B, 3, 3)`` and origins
     in ground ``(B, 3)`` (m), for resolved coordinates ``q`` (see :func:`resolve_coordinates`).
+
+    ``bodies``: only these bodies (and the ground, and the bodies between) when given.
     """
     first = next(iter(q.values()))
     shape, dtype = first.shape, first.dtype
     eye = np.broadcast_to(np.eye(3, dtype=dtype), (*shape, 3, 3))
     out = {model.ground: (eye, np.zeros((*shape, 3), dtype=dtype))}
-    for j in model.joints:
+    joints = model.joints
+    if bodies is not None:
+        parent = {j.child.body: j for j in model.joints}
+        needed: set[str] = set()
+        for b in bodies:
+            while b in parent and b not in needed:
+                needed.add(b)
+                b = parent[b].parent.body
+        joints = tuple(j for j in model.joints if j.child.body in needed)
+    for j in joints:
         rp, pp = out[j.parent.body]
         r_f = rp @ j.parent.rotation
         p_f = rp @ j.parent.translation + pp
@@ -145,15 +166,29 @@ def body_transforms(model: OsimModel, q: Mapping[str, np.ndarray]) -> dict[str, 
     return out
 
 
+def _rotate(rot: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R v`` for rotations ``rot`` (B, 3, 3) and vectors ``v`` (B, ..., 3) or (3,)."""
+    if v.ndim == 1:
+        return rot[..., 0] * v[0] + rot[..., 1] * v[1] + rot[..., 2] * v[2]
+    shape = (rot.shape[0],) + (1,) * (v.ndim - 2) + (3,)
+    return sum(v[..., j : j + 1] * rot[:, :, j].reshape(shape) for j in range(3))
+
+
+def _unrotate(rot: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R^T v`` for rotations ``rot`` (B, 3, 3) and vectors ``v`` (B, ..., 3)."""
+    shape = (rot.shape[0],) + (1,) * (v.ndim - 2) + (3,)
+    return sum(v[..., j : j + 1] * rot[:, j, :].reshape(shape) for j in range(3))
+
+
 def _apply(pose, local) -> np.ndarray:
     r, p = pose
-    return np.einsum("...ij,...j->...i", r, local) + p
+    return _rotate(r, np.asarray(local)) + p
 
 
-def _wrap_frames(model: OsimModel, poses) -> dict[str, tuple]:
-    """Each wrap object's frame in ground (rotation, origin) over the frames."""
+def _wrap_frames(model: OsimModel, poses, names) -> dict[str, tuple]:
+    """The frames in ground (rotation, origin) of the wrap objects ``names``."""
     out = {}
-    for w in model.wrap_objects.values():
+    for w in (model.wrap_objects[n] for n in names):
         r_b, p_b = poses[w.body]
         rot = body_fixed_xyz(w.xyz_body_rotation)
         out[w.name] = (r_b @ rot, _apply((r_b, p_b), np.asarray(w.translation)))
@@ -170,9 +205,12 @@ class Nodes:
     """A muscle's current path in every frame: ``x`` (B, N, 3) positions in ground, ``body``
     (B, N) body index, ``wrap`` (B, N) PathWrap index (-1 for a path point), ``point`` (B, N)
     path point index (-1 for a tangent point), ``arc`` (B, N) length over the wrap surface
-    ending at this node, ``n`` (B,) number of nodes in use."""
+    ending at this node, ``n`` (B,) number of nodes in use; ``xs`` (B, N, 3) the positions
+    the straight segments' lengths are measured between (see :func:`path_geometry`'s
+    ``as_opensim``)."""
 
     x: np.ndarray
+    xs: np.ndarray
     body: np.ndarray
     wrap: np.ndarray
     point: np.ndarray
@@ -184,6 +222,7 @@ class Nodes:
         k2 = keep[:, None]
         return Nodes(
             np.where(k2[..., None], self.x, other.x),
+            np.where(k2[..., None], self.xs, other.xs),
             np.where(k2, self.body, other.body),
             np.where(k2, self.wrap, other.wrap),
             np.where(k2, self.point, other.point),
@@ -197,6 +236,7 @@ class Nodes:
 
         return Nodes(
             np.take_along_axis(self.x, order[..., None], axis=1),
+            np.take_along_axis(self.xs, order[..., None], axis=1),
             t(self.body),
             t(self.wrap),
             t(self.point),
@@ -209,7 +249,7 @@ class Nodes:
         idx = np.arange(self.x.shape[1] - 1)
         valid = idx[None, :] + 1 < self.n[:, None]
         on_surface = (self.wrap[:, :-1] >= 0) & (self.wrap[:, :-1] == self.wrap[:, 1:])
-        d = self.x[:, 1:] - self.x[:, :-1]
+        d = self.xs[:, 1:] - self.xs[:, :-1]
         d2 = np.sum(d * d, axis=-1)
         zero = np.real(d2) <= 0.0
         straight = np.sqrt(np.where(zero, 1.0, d2))
@@ -218,6 +258,8 @@ class Nodes:
 
 
 def _remove(nodes: Nodes, w: int) -> Nodes:
+    if not (nodes.wrap == w).any():
+        return nodes
     n_max = nodes.x.shape[1]
     keep = (nodes.wrap != w) & (np.arange(n_max)[None, :] < nodes.n[:, None])
     order = np.argsort(~keep, axis=1, kind="stable")
@@ -226,7 +268,7 @@ def _remove(nodes: Nodes, w: int) -> Nodes:
     return out
 
 
-def _insert(nodes: Nodes, at: np.ndarray, x1, x2, body: int, w: int, arc) -> Nodes:
+def _insert(nodes: Nodes, at: np.ndarray, x1, x2, xs1, xs2, body: int, w: int, arc) -> Nodes:
     """Insert two nodes after node ``at`` (B,) in rows where ``at >= 0``."""
     b, n_max = nodes.body.shape
     j = np.arange(n_max)[None, :]
@@ -238,6 +280,9 @@ def _insert(nodes: Nodes, at: np.ndarray, x1, x2, body: int, w: int, arc) -> Nod
     new = first | second
     moved.x = np.where(
         first[..., None], x1[:, None, :], np.where(second[..., None], x2[:, None, :], moved.x)
+    )
+    moved.xs = np.where(
+        first[..., None], xs1[:, None, :], np.where(second[..., None], xs2[:, None, :], moved.xs)
     )
     moved.body = np.where(new, body, moved.body)
     moved.wrap = np.where(new, w, moved.wrap)
@@ -266,9 +311,16 @@ class _Path:
             for w in m.wraps
         ]
         self.n_max = n_pts + 2 * len(self.wraps)
+        # every body a node of this path can be on
+        self.body_set = np.array(
+            sorted(
+                {bodies.index(p.body) for p in m.path} | {bodies.index(w.body) for w in self.wraps}
+            )
+        )
 
     def points(self, q, poses) -> tuple[np.ndarray, np.ndarray]:
         """Path points in ground (B, P, 3) and whether each is active (B, P)."""
+        self.poses = poses
         xs, active = [], []
         shape = next(iter(q.values())).shape
         for pt in self.muscle.path:
@@ -291,7 +343,10 @@ class _Path:
 
     def initial(self, x: np.ndarray, active: np.ndarray) -> Nodes:
         b, n_pts = active.shape
-        order = np.argsort(~active, axis=1, kind="stable")
+        if active.all():
+            order = np.broadcast_to(np.arange(n_pts), (b, n_pts))
+        else:
+            order = np.argsort(~active, axis=1, kind="stable")
         pad = self.n_max - n_pts
         xx = np.concatenate(
             [np.take_along_axis(x, order[..., None], axis=1), np.zeros((b, pad, 3), x.dtype)], 1
@@ -301,6 +356,7 @@ class _Path:
         body = np.concatenate([body_of[order], -np.ones((b, pad), int)], 1)
         return Nodes(
             xx,
+            xx,
             body,
             -np.ones((b, self.n_max), int),
             point,
@@ -308,71 +364,114 @@ class _Path:
             active.sum(axis=1),
         )
 
-    def apply_wrap(
-        self, nodes: Nodes, k: int, active: np.ndarray, frame
-    ) -> tuple[Nodes, np.ndarray]:
-        """One PathWrap (index ``k``) on the current path, in every row; returns the new nodes and
-        OpenSim's result code for the wrap (that of the segment taken, or of the last tried)."""
+    def decide(self, nodes: Nodes, k: int, active: np.ndarray, frame):
+        """Where PathWrap ``k`` goes on the current path (real rows): OpenSim's choice.
+
+        Returns the segment (index into the path without wrap ``k``'s nodes, -1 for none),
+        the winding direction and OpenSim's result code for the wrap (that of the segment taken
+        if it must wrap, else that of the last segment tried)."""
         obj = self.wraps[k]
         nodes = _remove(nodes, k)
         b = nodes.n.shape[0]
         if not obj.active:
-            return nodes, np.full(b, NO_WRAP)
+            return np.full(b, -1), np.ones(b), np.full(b, NO_WRAP)
         lo, hi = self.ranges[k]
         span = active[:, lo : hi + 1]
         has = span.any(axis=1)
-        first = lo + np.argmax(span, axis=1)
-        last = hi - np.argmax(span[:, ::-1], axis=1)
-        start = np.argmax(nodes.point == first[:, None], axis=1)
-        end = np.argmax(nodes.point == last[:, None], axis=1)
+        start = np.argmax(nodes.point == (lo + np.argmax(span, axis=1))[:, None], axis=1)
+        end = np.argmax(nodes.point == (hi - np.argmax(span[:, ::-1], axis=1))[:, None], axis=1)
         rot, origin = frame
         a, c = nodes.x[:, :-1], nodes.x[:, 1:]
-        local_a = np.einsum("bji,bnj->bni", rot, a - origin[:, None, :])
-        local_c = np.einsum("bji,bnj->bni", rot, c - origin[:, None, :])
-        code, t1, t2, arc = wrap_segments(obj, local_a, local_c)
+        local_a = _unrotate(rot, a - origin[:, None, :])
+        local_c = _unrotate(rot, c - origin[:, None, :])
+        code, sigma, t1, t2, arc = wrap_segments(obj, local_a, local_c)
         j = np.arange(self.n_max - 1)[None, :]
         same = (nodes.wrap[:, :-1] >= 0) & (nodes.wrap[:, :-1] == nodes.wrap[:, 1:])
         eligible = has[:, None] & (j >= start[:, None]) & (j < end[:, None]) & ~same
         eligible &= j + 1 < nodes.n[:, None]
         code = np.where(eligible, code, NO_WRAP)
-        # ground positions of the tangent points
-        g1 = np.einsum("bij,bnj->bni", rot, t1) + origin[:, None, :]
-        g2 = np.einsum("bij,bnj->bni", rot, t2) + origin[:, None, :]
+        # OpenSim's length change, measured from the segment ends' (first-pass) positions
+        g1 = _rotate(rot, t1) + origin[:, None, :]
+        g2 = _rotate(rot, t2) + origin[:, None, :]
+        a_s, c_s = nodes.xs[:, :-1], nodes.xs[:, 1:]
         change = (
-            np.linalg.norm(np.real(g1 - a), axis=-1)
-            + np.real(arc)
-            + np.linalg.norm(np.real(c - g2), axis=-1)
-            - np.linalg.norm(np.real(c - a), axis=-1)
+            np.linalg.norm(g1 - a_s, axis=-1)
+            + arc
+            + np.linalg.norm(c_s - g2, axis=-1)
+            - np.linalg.norm(c_s - a_s, axis=-1)
         )
-        mandatory = code == MANDATORY
-        wrapped = code == WRAPPED
+        mandatory, wrapped = code == MANDATORY, code == WRAPPED
         any_m = mandatory.any(axis=1)
-        j_m = np.argmax(mandatory, axis=1)
         j_w = np.argmin(np.where(wrapped, change, np.inf), axis=1)
-        any_w = wrapped.any(axis=1)
-        chosen = np.where(any_m, j_m, np.where(any_w, j_w, -1))
-        # result code: the mandatory segment's, else that of the last segment tried
+        chosen = np.where(any_m, np.argmax(mandatory, axis=1), np.where(wrapped.any(1), j_w, -1))
         last_tried = (self.n_max - 2) - np.argmax(eligible[:, ::-1], axis=1)
         tried = np.take_along_axis(code, last_tried[:, None], axis=1)[:, 0]
         result = np.where(any_m, MANDATORY, np.where(eligible.any(axis=1), tried, NO_WRAP))
         pick = np.maximum(chosen, 0)[:, None]
-        x1 = np.take_along_axis(g1, pick[..., None], axis=1)[:, 0]
-        x2 = np.take_along_axis(g2, pick[..., None], axis=1)[:, 0]
-        arc_c = np.take_along_axis(arc, pick, axis=1)[:, 0]
-        body = self.bodies.index(obj.body)
-        return _insert(nodes, chosen, x1, x2, body, k, arc_c), result
+        return chosen, np.take_along_axis(sigma, pick, axis=1)[:, 0], result
 
-    def solve(self, q, poses, frames) -> Nodes:
-        x, active = self.points(q, poses)
+    def place(self, nodes: Nodes, k: int, chosen, sigma, frame, earlier):
+        """Wrap ``k``'s tangent points on segment ``chosen`` (see :meth:`decide`), winding
+        ``sigma``, computed from the current segment ends (any dtype, complex-step safe).
+
+        ``earlier``: (stored (B,), x1, x2), the tangent points this wrap was first given in
+        this evaluation, which become ``Nodes.xs`` where stored. Returns the new nodes, the
+        rows that wrapped and the new tangent points (ground)."""
+        obj = self.wraps[k]
+        nodes = _remove(nodes, k)
+        put = chosen >= 0
+        pick = np.maximum(chosen, 0)[:, None, None]
+        a = np.take_along_axis(nodes.x, pick, axis=1)[:, 0]
+        c = np.take_along_axis(nodes.x, pick + 1, axis=1)[:, 0]
+        rot, origin = frame
+        local_a = _unrotate(rot, a - origin)
+        local_c = _unrotate(rot, c - origin)
+        # rows that do not wrap get harmless ends outside the object
+        far = 4.0 * max(max(v) for v in obj.dimensions.values())
+        local_a = np.where(put[:, None], local_a, np.array([far, 0.0, 0.0]))
+        local_c = np.where(put[:, None], local_c, np.array([0.0, far, 0.0]))
+        t1, t2, arc = wrap_over(obj, local_a, local_c, sigma)
+        x1 = _rotate(rot, t1) + origin
+        x2 = _rotate(rot, t2) + origin
+        stored, f1, f2 = earlier
+        xs1 = np.where(stored[:, None], f1, x1)
+        xs2 = np.where(stored[:, None], f2, x2)
+        body = self.bodies.index(obj.body)
+        return _insert(nodes, chosen, x1, x2, xs1, xs2, body, k, arc), put, x1, x2
+
+    def _stores(self, b: int, dtype):
+        return [
+            (np.zeros(b, dtype=bool), np.zeros((b, 3), dtype), np.zeros((b, 3), dtype))
+            for _ in self.wraps
+        ]
+
+    def _step(self, new, k, rows, chosen, sigma, frame, stores, done, as_opensim):
+        cand, put, x1, x2 = self.place(new, k, chosen, sigma, frame, stores[k])
+        if as_opensim:
+            fresh = rows & put & ~done & ~stores[k][0]
+            stores[k] = (
+                stores[k][0] | fresh,
+                np.where(fresh[:, None], x1, stores[k][1]),
+                np.where(fresh[:, None], x2, stores[k][2]),
+            )
+        return cand.select(rows, new)
+
+    def solve(self, x, active, frames, *, as_opensim: bool):
+        """The wrapped path in every (real) row, OpenSim's passes (see the module notes).
+
+        ``x`` (B, P, 3) path points in ground, ``active`` (B, P). Returns the nodes and the
+        record of the decisions, for :meth:`replay`."""
         nodes = self.initial(x, active)
         n_w = len(self.wraps)
         if n_w == 0:
-            return nodes
+            return nodes, []
         frames_k = [frames[w.name] for w in self.wraps]
         b = nodes.n.shape[0]
+        stores = self._stores(b, x.dtype)
         order = np.tile(np.arange(n_w), (b, 1))
         done = np.zeros(b, dtype=bool)
         last = np.full(b, np.inf)
+        record = []
         for kk in range(1 if n_w < 2 else MAX_PASSES):
             new, results = nodes, np.zeros((b, n_w), int)
             for i in range(n_w):
@@ -380,11 +479,14 @@ class _Path:
                     rows = order[:, i] == k
                     if not rows.any():
                         continue
-                    cand, res = self.apply_wrap(new, k, active, frames_k[k])
-                    new = cand.select(rows, new)
+                    chosen, sigma, res = self.decide(new, k, active, frames_k[k])
+                    record.append((kk, k, rows, chosen, sigma, done.copy()))
+                    new = self._step(
+                        new, k, rows, chosen, sigma, frames_k[k], stores, done, as_opensim
+                    )
                     results[:, i] = np.where(rows, res, results[:, i])
             nodes = new.select(~done, nodes)
-            length = np.real(nodes.length())
+            length = nodes.length()
             done |= np.abs(length - last) < CONVERGED_M
             last = length
             if kk == 0 and n_w > 1:
@@ -392,7 +494,7 @@ class _Path:
                 order[swap, 0], order[swap, 1] = order[swap, 1], order[swap, 0]
             if done.all():
                 break
-        return nodes
+        return nodes, record
 
 
 # ---------------------------------------------------------------------------------------------
@@ -429,12 +531,32 @@ def path_geometry(
     *,
     source=None,
     warn_inside: bool = True,
+    as_opensim: bool = True,
 ) -> PathGeometry:
-    """Lengths and moment arms of ``muscles`` about ``coordinates`` over the frames of ``q``.
+    r"""Lengths and moment arms of ``muscles`` about ``coordinates`` over the frames of ``q``.
 
-    ``q``: coordinate values (SI) over F frames; missing coordinates at their defaults (see
-    :func:`resolve_coordinates`). A moment arm about a coupler's dependent coordinate is that
-    about its independent one divided by the coupling derivative.
+    Parameters
+    ----------
+    q : coordinate values (SI) over F frames; missing coordinates at their defaults (see
+        :func:`resolve_coordinates`).
+    coordinates : the moment arms' coordinates. A moment arm about a coupler's dependent
+        coordinate is that about its independent one divided by the coupling derivative.
+    source : named in warnings.
+    warn_inside : warn when a path point lies inside a wrap cylinder.
+    as_opensim : lengths of paths with two or more wraps as OpenSim 4.6 reports them (see
+        Notes); ``False`` for the consistent path's length.
+
+    Notes
+    -----
+    On a path with two or more wraps, OpenSim 4.6 measures the straight segments between the
+    tangent points each wrap was *first* given during the evaluation (the first pass) while the
+    arcs over the surfaces are those of the last pass; with the gastrocnemii of the Rajagopal
+    family at an extended knee this is up to 9 mm shorter than the consistent path through the
+    last pass's tangent points (even shorter than with one of the two wraps alone). With
+    ``as_opensim`` the lengths reproduce OpenSim's; the moment arms are always
+    :math:`-\partial L/\partial q` of the consistent path, the quantity OpenSim's force-based
+    ``computeMomentArm`` measures (the derivative of the reproduced length is not). Paths with
+    one wrap are the same either way.
     """
     muscles, coordinates = tuple(muscles), tuple(coordinates)
     unknown = [c for c in coordinates if c not in model.coordinates]
@@ -442,48 +564,150 @@ def path_geometry(
         raise ValueError(f"{model.path}: unknown coordinates {unknown}")
     base = resolve_coordinates(model, q, source=source)
     f = next(iter(base.values())).shape[0]
-    dependents = model.dependent_coordinates
-    k_n = len(coordinates)
-    # rows: block 0 real values, block k+1 perturbed along coordinate k
-    q_c = {}
-    for name, v in base.items():
-        blocks = [np.asarray(v, dtype=complex)] * (k_n + 1)
-        q_c[name] = np.concatenate(blocks) if k_n else np.asarray(v, dtype=float)
-    scale = np.ones((f, k_n))
-    for k, c in enumerate(coordinates):
-        target = dependents[c].independent if c in dependents else c
-        rows = slice((k + 1) * f, (k + 2) * f)
-        q_c[target][rows] = q_c[target][rows] + 1j * STEP
-        if c in dependents:
-            cc = dependents[c]
-            x = np.asarray(base[cc.independent], dtype=float)
-            scale[:, k] = cc.scale * cc.function.values(x + 1j * STEP).imag / STEP
-    for cc in model.couplers:
-        q_c[cc.dependent] = cc.scale * cc.function.values(q_c[cc.independent])
-    poses = body_transforms(model, q_c)
-    frames = _wrap_frames(model, poses)
+    q_r = {c: np.asarray(v, dtype=float) for c, v in base.items()}
+    used = {p.body for n in muscles for p in model.muscle(n).path} | {
+        model.wrap_objects[w.wrap_object].body for n in muscles for w in model.muscle(n).wraps
+    }
+    poses = body_transforms(model, q_r, used)
+    wraps_used = {w.wrap_object for n in muscles for w in model.muscle(n).wraps}
+    frames = _wrap_frames(model, poses, wraps_used)
     bodies = [model.ground, *model.bodies]
+    motions = [_coordinate_motion(model, q_r, poses, c, bodies) for c in coordinates]
     lengths = np.empty((f, len(muscles)))
-    arms = np.empty((f, len(muscles), k_n))
+    arms = np.zeros((f, len(muscles), len(coordinates)))
     nodes_out = {}
     for i, name in enumerate(muscles):
         path = _Path(model, name, bodies)
-        nodes = path.solve(q_c, poses, frames)
-        length = nodes.length()
-        lengths[:, i] = np.real(length[:f])
-        for k in range(k_n):
-            arms[:, i, k] = -np.imag(length[(k + 1) * f : (k + 2) * f]) / STEP / scale[:, k]
-        nodes_out[name] = Nodes(
-            np.real(nodes.x[:f]),
-            nodes.body[:f],
-            nodes.wrap[:f],
-            nodes.point[:f],
-            np.real(nodes.arc[:f]),
-            nodes.n[:f],
-        )
+        x, active = path.points(q_r, poses)
+        nodes, _ = path.solve(x, active, frames, as_opensim=False)
+        lengths[:, i] = nodes.length()
+        for k, motion in enumerate(motions):
+            arms[:, i, k] = -_length_rate(path, nodes, motion, q_r)
+        if as_opensim and len(path.wraps) > 1:
+            lengths[:, i] = path.solve(x, active, frames, as_opensim=True)[0].length()
+        nodes_out[name] = nodes
         if warn_inside and path.wraps:
-            _warn_inside(model, path, nodes_out[name], frames, f)
+            _warn_inside(model, path, nodes, frames, f)
     return PathGeometry(muscles, coordinates, lengths, arms, nodes_out, tuple(bodies))
+
+
+def _derivative(function, x: np.ndarray) -> np.ndarray:
+    """``function'(x)`` by complex step (exact to rounding)."""
+    return function.values(np.asarray(x, dtype=float) + 1j * STEP).imag / STEP
+
+
+@dataclass(frozen=True)
+class _Motion:
+    """How the bodies move per unit rate of one coordinate (its couplers' dependents along).
+
+    ``terms``: per joint moved, ``(downstream (n_bodies,) bool, omega (F, 3), centre (F, 3),
+    drift (F, 3))``: a point ``x`` of a downstream body moves at
+    ``drift + omega x (x - centre)``; ``rates``: coordinate -> its rate (F,) (1 for the
+    coordinate itself, the coupling derivative for a coupler's dependent).
+    """
+
+    terms: tuple
+    rates: dict
+
+
+def _coordinate_motion(model: OsimModel, q, poses, name: str, bodies) -> _Motion:
+    """The rigid motions of the bodies per unit rate of coordinate ``name``.
+
+    A coupler's dependent follows its independent coordinate with rate ``scale f'``; a moment
+    arm about the dependent itself is taken per unit rate of the dependent (OpenSim's coupling
+    vector normalised by the coordinate's own speed).
+    """
+    dependents = model.dependent_coordinates
+    root = dependents[name].independent if name in dependents else name
+    f = q[root].shape[0]
+    rates = {root: np.ones(f)}
+    for cc in model.couplers:
+        if cc.independent == root:
+            rates[cc.dependent] = cc.scale * _derivative(cc.function, q[root])
+    if name != root:
+        rates = {c: r / rates[name] for c, r in rates.items()}
+    terms = []
+    for j in model.joints:
+        moved = [c for c in j.coordinates if c in rates]
+        if not moved or j.parent.body not in poses:
+            continue
+        rp, pp = poses[j.parent.body]
+        r_f = rp @ j.parent.rotation
+        p_f = np.einsum("...ij,j->...i", rp, j.parent.translation) + pp
+        omega = np.zeros((f, 3))
+        r_acc = np.broadcast_to(np.eye(3), (f, 3, 3))
+        for ax in j.axes[:3]:
+            c = ax.coordinates[0] if ax.coordinates else None
+            value = ax.function.values(q[c]) if c else np.full(f, ax.function(0.0))
+            if c in rates:
+                rate = _derivative(ax.function, q[c]) * rates[c]
+                omega = omega + rate[:, None] * np.einsum("bij,j->bi", r_acc, ax.axis)
+            r_acc = r_acc @ _rotations(ax.axis, value)
+        p_fm = np.zeros((f, 3))
+        drift = np.zeros((f, 3))
+        for ax in j.axes[3:]:
+            c = ax.coordinates[0] if ax.coordinates else None
+            value = ax.function.values(q[c]) if c else np.full(f, ax.function(0.0))
+            p_fm = p_fm + value[:, None] * np.asarray(ax.axis)
+            if c in rates:
+                rate = _derivative(ax.function, q[c]) * rates[c]
+                drift = drift + rate[:, None] * np.asarray(ax.axis)
+        downstream = np.isin(bodies, list(model.descendants(j.child.body)))
+        terms.append(
+            (
+                downstream,
+                np.einsum("bij,bj->bi", r_f, omega),
+                p_f + np.einsum("bij,bj->bi", r_f, p_fm),
+                np.einsum("bij,bj->bi", r_f, drift),
+            )
+        )
+    return _Motion(tuple(terms), rates)
+
+
+def _length_rate(path: _Path, nodes: Nodes, motion: _Motion, q) -> np.ndarray:
+    r"""Rate of the path length (F,) per unit rate of a coordinate.
+
+    Each straight segment contributes :math:`\hat u \cdot (v_{end} - v_{start})`, the
+    nodes moving with their bodies (tangent points with the wrap object's body) and moving path
+    points also along their location functions. By the envelope theorem this is the derivative
+    of the geodesic's length (the tangent points' sliding over the surface changes it only to
+    second order), as OpenSim's MomentArmSolver computes it with a unit tension.
+    """
+    x = nodes.x
+    vel = np.zeros_like(x)
+    in_use = np.arange(x.shape[1])[None, :] < nodes.n[:, None]
+    moving = False
+    for downstream, omega, centre, drift in motion.terms:
+        if downstream[path.body_set].all() or not downstream[path.body_set].any():
+            continue  # the whole path moves rigidly (or not at all): no length change
+        on = downstream[nodes.body] & in_use
+        # rows where the joint splits the path; elsewhere the motion is rigid, exactly no rate
+        split = on.any(axis=1) & (~on & in_use).any(axis=1)
+        v = np.cross(omega[:, None, :], x - centre[:, None, :]) + drift[:, None, :]
+        vel = vel + np.where((on & split[:, None])[..., None], v, 0.0)
+        moving = True
+    for j, pt in enumerate(path.muscle.path):
+        if not isinstance(pt, MovingPathPoint):
+            continue
+        d_local = np.zeros((x.shape[0], 3))
+        for axis, (fn, c) in enumerate(zip(pt.functions, pt.coordinates, strict=True)):
+            if fn is not None and c in motion.rates:
+                d_local[:, axis] = _derivative(fn, q[c]) * motion.rates[c]
+        if not d_local.any():
+            continue
+        moving = True
+        rot = path.poses[pt.body][0] @ pt.frame.rotation
+        extra = np.einsum("bij,bj->bi", rot, d_local)
+        vel = vel + np.where((nodes.point == j)[..., None], extra[:, None, :], 0.0)
+    if not moving:
+        return np.zeros(x.shape[0])
+    d = x[:, 1:] - x[:, :-1]
+    dist = np.linalg.norm(d, axis=-1)
+    unit = d / np.where(dist > 0, dist, 1.0)[..., None]
+    rate = np.sum(unit * (vel[:, 1:] - vel[:, :-1]), axis=-1)
+    valid = np.arange(x.shape[1] - 1)[None, :] + 1 < nodes.n[:, None]
+    on_surface = (nodes.wrap[:, :-1] >= 0) & (nodes.wrap[:, :-1] == nodes.wrap[:, 1:])
+    return np.sum(np.where(valid & ~on_surface & (dist > 0), rate, 0.0), axis=1)
 
 
 def _warn_inside(model, path: _Path, nodes: Nodes, frames, f: int) -> None:
@@ -492,7 +716,7 @@ def _warn_inside(model, path: _Path, nodes: Nodes, frames, f: int) -> None:
     for k, obj in enumerate(path.wraps):
         if obj.kind != "WrapCylinder":
             continue
-        rot, origin = (np.real(a[:f]) for a in frames[obj.name])
+        rot, origin = frames[obj.name]
         r = float(obj.dimensions["radius"][0])
         for j, pt in enumerate(path.muscle.path):
             sel = nodes.point == j

@@ -55,12 +55,45 @@ def _sign(x: np.ndarray) -> np.ndarray:
     return np.where(np.real(x) >= 0.0, 1, -1)
 
 
+def _constrained_direction(ar, br, r: float, axis: int, sign: int) -> np.ndarray:
+    """OpenSim's winding direction over a constrained cylinder (+1 counter-clockwise).
+
+    Of the tangent-point candidates at each end (OpenSim's r1a, r1b at ``a`` and r2a, r2b at
+    ``b``; "a" at the angle +beta from the end's own polar angle), the pair (r1a, r2b) winds
+    counter-clockwise and (r1b, r2a) clockwise; the choice follows which candidates lie on the
+    active side, and when none does, the pair farther apart.
+    """
+
+    def candidates(x):
+        d = np.hypot(x[:, 0], x[:, 1])
+        alpha = np.arctan2(x[:, 1], x[:, 0])
+        beta = np.arccos(np.clip(r / np.where(d > 0, d, r), -1, 1))
+        return alpha + beta, alpha - beta
+
+    def active(angle, z):
+        # the candidate's coordinate along the quadrant axis (z: the end's own)
+        comp = {0: r * np.cos(angle), 1: r * np.sin(angle)}.get(axis, z)
+        return _sign(comp) == sign
+
+    a_plus, a_minus = candidates(ar)
+    b_plus, b_minus = candidates(br)
+    s1a, s1b = active(a_plus, ar[:, 2]), active(a_minus, ar[:, 2])
+    s2a, s2b = active(b_plus, br[:, 2]), active(b_minus, br[:, 2])
+    # angles between the radial directions of the pairs (r1a, r2b) and (r1b, r2a)
+    sep_ccw = np.abs(np.angle(np.exp(1j * (a_plus - b_minus))))
+    sep_cw = np.abs(np.angle(np.exp(1j * (a_minus - b_plus))))
+    none_active = np.where(s2a, False, np.where(s2b, True, sep_ccw > sep_cw))
+    ccw = np.where(s1a & s1b, ~s2a, np.where(s1a, True, np.where(s1b, False, none_active)))
+    return np.where(ccw, 1.0, -1.0)
+
+
 def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
     """Wrap the segments ``a -> b`` (``(..., 3)``, wrap frame) over the cylinder ``obj``.
 
     Returns
     -------
     code : (...) int: NO_WRAP, WRAPPED, MANDATORY or INSIDE (see the module notes).
+    sigma : (...) winding direction about the axis (+1 counter-clockwise, -1 clockwise).
     t_a, t_b : (..., 3) tangent points (meaningful where code > 0), wrap frame.
     arc : (...) length of the helical arc between them.
     """
@@ -80,30 +113,11 @@ def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
     near = ar + t_near[..., None] * (br - ar)
     cuts = (near[..., 0] ** 2 + near[..., 1] ** 2 < r * r) & (t_near > 0.0) & (t_near < 1.0)
 
-    # tangent-point candidates (OpenSim's r1a, r1b at a; r2a, r2b at b): "a" at +beta
-    def candidates(x):
-        d = np.hypot(x[..., 0], x[..., 1])
-        alpha = np.arctan2(x[..., 1], x[..., 0])
-        beta = np.arccos(np.clip(r / np.where(d > 0, d, r), -1, 1))
-        return alpha + beta, alpha - beta
-
-    a_plus, a_minus = candidates(ar)
-    b_plus, b_minus = candidates(br)
-
     if obj.quadrant == "all":
         code = np.where(cuts, MANDATORY, NO_WRAP)
-        # the shorter way round
-        lengths = [helical_wrap(a, b, r, sg)[3] for sg in (1.0, -1.0)]
-        sigma = np.where(np.real(lengths[0]) <= np.real(lengths[1]), 1.0, -1.0)
     else:
         axis = "xyz".index(obj.quadrant[1])
         sign = 1 if obj.quadrant[0] == "+" else -1
-
-        def active(angle, z):
-            # the candidate's coordinate along the quadrant axis (z: the end's own)
-            comp = {0: r * np.cos(angle), 1: r * np.sin(angle)}.get(axis, z)
-            return _sign(comp) == sign
-
         end_active = (_sign(ar[..., axis]) == sign) | (_sign(br[..., axis]) == sign)
         opposite = _sign(ar[..., axis]) != _sign(br[..., axis])
         wrong_side = _sign(near[..., axis]) != sign
@@ -112,32 +126,45 @@ def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
             np.where(cuts, MANDATORY, np.where(opposite & wrong_side, WRAPPED, NO_WRAP)),
             WRAPPED,
         )
-        s1a, s1b = active(a_plus, ar[..., 2]), active(a_minus, ar[..., 2])
-        s2a, s2b = active(b_plus, br[..., 2]), active(b_minus, br[..., 2])
-        # angles between the radial directions of the pairs (r1a, r2b) and (r1b, r2a)
-        sep_ccw = np.abs(np.angle(np.exp(1j * (a_plus - b_minus))))
-        sep_cw = np.abs(np.angle(np.exp(1j * (a_minus - b_plus))))
-        ccw = np.where(
-            s1a & s1b,
-            ~s2a,
-            np.where(
-                s1a,
-                True,
-                np.where(s1b, False, np.where(s2a, False, np.where(s2b, True, sep_ccw > sep_cw))),
-            ),
-        )
-        sigma = np.where(ccw, 1.0, -1.0)
     code = np.where(inside, INSIDE, code)
-    safe_a = np.where((code > 0)[..., None], a, np.array([2.0 * r, 0.0, 0.0]))
-    safe_b = np.where((code > 0)[..., None], b, np.array([0.0, 2.0 * r, 0.0]))
-    t_a, t_b, arc, _ = helical_wrap(safe_a, safe_b, r, sigma)
-    beyond = (np.abs(np.real(t_a[..., 2])) > half) & (np.abs(np.real(t_b[..., 2])) > half)
-    code = np.where((code > 0) & beyond, NO_WRAP, code)
-    return code, t_a, t_b, arc
+
+    # the geometry only where the segment wraps
+    shape = code.shape
+    code = code.reshape(-1)
+    sel = np.flatnonzero(code > 0)
+    sa, sb = a.reshape(-1, 3)[sel], b.reshape(-1, 3)[sel]
+    if obj.quadrant == "all":  # the shorter way round
+        longer = [helical_wrap(sa, sb, r, sg)[3] for sg in (1.0, -1.0)]
+        sig = np.where(np.real(longer[0]) <= np.real(longer[1]), 1.0, -1.0)
+    else:
+        sig = _constrained_direction(np.real(sa), np.real(sb), r, axis, sign)
+    t_1, t_2, arc_s, _ = helical_wrap(sa, sb, r, sig)
+    beyond = (np.abs(np.real(t_1[:, 2])) > half) & (np.abs(np.real(t_2[:, 2])) > half)
+    code[sel[beyond]] = NO_WRAP
+    sigma = np.ones(code.shape)
+    sigma[sel] = sig
+    t_a = np.zeros((code.size, 3), dtype=np.result_type(a, b))
+    t_b = np.zeros_like(t_a)
+    arc = np.zeros(code.size, dtype=t_a.dtype)
+    t_a[sel], t_b[sel], arc[sel] = t_1, t_2, arc_s
+    code, sigma, arc = code.reshape(shape), sigma.reshape(shape), arc.reshape(shape)
+    t_a, t_b = t_a.reshape(*shape, 3), t_b.reshape(*shape, 3)
+    return code, sigma, t_a, t_b, arc
 
 
 def wrap_segments(obj: WrapObject, a: np.ndarray, b: np.ndarray):
-    """Dispatch on the wrap object's type (see :func:`cylinder`)."""
+    """Whether and how the segments ``a -> b`` wrap (see :func:`cylinder`)."""
     if obj.kind == "WrapCylinder":
         return cylinder(obj, a, b)
+    raise ValueError(f"wrap object {obj.name!r}: {obj.kind} wrapping is not computed")
+
+
+def wrap_over(obj: WrapObject, a: np.ndarray, b: np.ndarray, sigma: np.ndarray):
+    """Tangent points and arc of segments known to wrap, winding ``sigma`` (complex-step safe).
+
+    Where a row does not wrap, pass any end points outside the object; its values are unused.
+    """
+    if obj.kind == "WrapCylinder":
+        t_a, t_b, arc, _ = helical_wrap(a, b, float(obj.dimensions["radius"][0]), sigma)
+        return t_a, t_b, arc
     raise ValueError(f"wrap object {obj.name!r}: {obj.kind} wrapping is not computed")
