@@ -230,6 +230,20 @@ class Nodes:
             np.where(keep, self.n, other.n),
         )
 
+    def rows(self, idx: np.ndarray) -> Nodes:
+        """The rows ``idx``."""
+        return Nodes(*(a[idx] for a in self._arrays()))
+
+    def put(self, idx: np.ndarray, part: Nodes) -> Nodes:
+        """A copy with rows ``idx`` replaced by ``part``'s."""
+        out = [a.copy() for a in self._arrays()]
+        for a, p in zip(out, part._arrays(), strict=True):
+            a[idx] = p
+        return Nodes(*out)
+
+    def _arrays(self):
+        return (self.x, self.xs, self.body, self.wrap, self.point, self.arc, self.n)
+
     def take(self, order: np.ndarray) -> Nodes:
         def t(a):
             return np.take_along_axis(a, order, axis=1)
@@ -456,45 +470,53 @@ class _Path:
             )
         return cand.select(rows, new)
 
-    def solve(self, x, active, frames, *, as_opensim: bool):
-        """The wrapped path in every (real) row, OpenSim's passes (see the module notes).
+    def solve(self, x, active, frames, *, as_opensim: bool) -> Nodes:
+        """The wrapped path in every row, OpenSim's passes (see the module notes).
 
-        ``x`` (B, P, 3) path points in ground, ``active`` (B, P). Returns the nodes and the
-        record of the decisions, for :meth:`replay`."""
+        ``x`` (B, P, 3) path points in ground, ``active`` (B, P). A pass runs only on the rows
+        whose length has not yet settled."""
         nodes = self.initial(x, active)
         n_w = len(self.wraps)
         if n_w == 0:
-            return nodes, []
-        frames_k = [frames[w.name] for w in self.wraps]
+            return nodes
         b = nodes.n.shape[0]
         stores = self._stores(b, x.dtype)
         order = np.tile(np.arange(n_w), (b, 1))
         done = np.zeros(b, dtype=bool)
         last = np.full(b, np.inf)
-        record = []
         for kk in range(1 if n_w < 2 else MAX_PASSES):
-            new, results = nodes, np.zeros((b, n_w), int)
+            idx = np.flatnonzero(~done)
+            sub = nodes.rows(idx)
+            sub_active = active[idx]
+            sub_stores = [tuple(v[idx] for v in st) for st in stores]
+            sub_frames = [tuple(v[idx] for v in frames[w.name]) for w in self.wraps]
+            fresh = np.zeros(idx.size, dtype=bool)
+            results = np.zeros((idx.size, n_w), int)
             for i in range(n_w):
                 for k in range(n_w):
-                    rows = order[:, i] == k
+                    rows = order[idx, i] == k
                     if not rows.any():
                         continue
-                    chosen, sigma, res = self.decide(new, k, active, frames_k[k])
-                    record.append((kk, k, rows, chosen, sigma, done.copy()))
-                    new = self._step(
-                        new, k, rows, chosen, sigma, frames_k[k], stores, done, as_opensim
+                    chosen, sigma, res = self.decide(sub, k, sub_active, sub_frames[k])
+                    sub = self._step(
+                        sub, k, rows, chosen, sigma, sub_frames[k], sub_stores, fresh, as_opensim
                     )
                     results[:, i] = np.where(rows, res, results[:, i])
-            nodes = new.select(~done, nodes)
+            nodes = nodes.put(idx, sub)
+            for st, ss in zip(stores, sub_stores, strict=True):
+                for whole, part in zip(st, ss, strict=True):
+                    whole[idx] = part
             length = nodes.length()
             done |= np.abs(length - last) < CONVERGED_M
             last = length
             if kk == 0 and n_w > 1:
-                swap = ~done & (results[:, 0] == NO_WRAP) & (results[:, 1] == INSIDE)
+                swap = np.zeros(b, dtype=bool)
+                swap[idx] = (results[:, 0] == NO_WRAP) & (results[:, 1] == INSIDE)
+                swap &= ~done
                 order[swap, 0], order[swap, 1] = order[swap, 1], order[swap, 0]
             if done.all():
                 break
-        return nodes, record
+        return nodes
 
 
 # ---------------------------------------------------------------------------------------------
@@ -579,12 +601,12 @@ def path_geometry(
     for i, name in enumerate(muscles):
         path = _Path(model, name, bodies)
         x, active = path.points(q_r, poses)
-        nodes, _ = path.solve(x, active, frames, as_opensim=False)
+        nodes = path.solve(x, active, frames, as_opensim=False)
         lengths[:, i] = nodes.length()
         for k, motion in enumerate(motions):
             arms[:, i, k] = -_length_rate(path, nodes, motion, q_r)
         if as_opensim and len(path.wraps) > 1:
-            lengths[:, i] = path.solve(x, active, frames, as_opensim=True)[0].length()
+            lengths[:, i] = path.solve(x, active, frames, as_opensim=True).length()
         nodes_out[name] = nodes
         if warn_inside and path.wraps:
             _warn_inside(model, path, nodes, frames, f)

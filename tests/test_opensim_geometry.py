@@ -1,0 +1,344 @@
+"""OpenSim geometry over frames: cylinder wrapping, couplers, missing coordinates, bad input,
+and the agreement with OpenSim's own geometry of a Rajagopal-family model."""
+
+from __future__ import annotations
+
+import csv
+import logging
+import math
+
+import numpy as np
+import pytest
+
+from hipocp.opensim.geometry import path_geometry, resolve_coordinates
+from hipocp.opensim.kinematics import read_osim
+from hipocp.opensim.tables import compare_geometry, read_poses, write_geometry
+
+R = 0.05  # cylinder radius (m)
+
+
+def _coordinate(name):
+    return (
+        f'<Coordinate name="{name}"><default_value>0</default_value>'
+        "<range>-3 3</range></Coordinate>"
+    )
+
+
+def _frame(name, parent, translation="0 0 0"):
+    return (
+        f'<PhysicalOffsetFrame name="{name}"><socket_parent>{parent}</socket_parent>'
+        f"<translation>{translation}</translation><orientation>0 0 0</orientation>"
+        "</PhysicalOffsetFrame>"
+    )
+
+
+def _pin(name, coord, parent, child, at_parent, at_child):
+    return (
+        f'<PinJoint name="{name}"><socket_parent_frame>p_{name}</socket_parent_frame>'
+        f"<socket_child_frame>c_{name}</socket_child_frame>"
+        f"<coordinates>{_coordinate(coord)}</coordinates><frames>"
+        + _frame(f"p_{name}", parent, at_parent)
+        + _frame(f"c_{name}", child, at_child)
+        + "</frames></PinJoint>"
+    )
+
+
+def _body(name, wraps=""):
+    return (
+        f'<Body name="{name}"><mass>1</mass><mass_center>0 0 0</mass_center>'
+        f"<inertia>1 1 1 0 0 0</inertia><WrapObjectSet><objects>{wraps}</objects>"
+        "</WrapObjectSet></Body>"
+    )
+
+
+def _cylinder(name="cyl", quadrant="all", translation="0 1 0", kind="WrapCylinder"):
+    dims = "<radius>0.05</radius><length>1</length>"
+    if kind == "WrapEllipsoid":
+        dims = "<dimensions>0.05 0.05 0.05</dimensions>"
+    return (
+        f'<{kind} name="{name}"><xyz_body_rotation>0 0 0</xyz_body_rotation>'
+        f"<translation>{translation}</translation><active>true</active>"
+        f"<quadrant>{quadrant}</quadrant>{dims}</{kind}>"
+    )
+
+
+def _point(name, frame, location):
+    return (
+        f'<PathPoint name="{name}"><socket_parent_frame>{frame}</socket_parent_frame>'
+        f"<location>{location}</location></PathPoint>"
+    )
+
+
+def _muscle(points, wraps=""):
+    return (
+        '<Millard2012EquilibriumMuscle name="m"><GeometryPath><PathPointSet><objects>'
+        f"{points}</objects></PathPointSet><PathWrapSet><objects>{wraps}</objects>"
+        "</PathWrapSet></GeometryPath><max_isometric_force>1000</max_isometric_force>"
+        "<optimal_fiber_length>0.1</optimal_fiber_length>"
+        "<tendon_slack_length>0.2</tendon_slack_length></Millard2012EquilibriumMuscle>"
+    )
+
+
+def _pathwrap(obj="cyl", rng="-1 -1"):
+    return (
+        f'<PathWrap name="pw"><wrap_object>{obj}</wrap_object><method>hybrid</method>'
+        f"<range>{rng}</range></PathWrap>"
+    )
+
+
+def _document(bodies, joints, forces, ground_wraps="", constraints=""):
+    return (
+        '<?xml version="1.0" encoding="UTF-8" ?>\n<OpenSimDocument Version="40000">'
+        f'<Model name="toy"><Ground name="ground"><WrapObjectSet><objects>{ground_wraps}'
+        "</objects></WrapObjectSet></Ground>"
+        f"<BodySet><objects>{bodies}</objects></BodySet>"
+        f"<JointSet><objects>{joints}</objects></JointSet>"
+        f"<ForceSet><objects>{forces}</objects></ForceSet>"
+        f"<ConstraintSet><objects>{constraints}</objects></ConstraintSet>"
+        "</Model></OpenSimDocument>\n"
+    )
+
+
+ORIGIN, INSERTION = (-0.3, 0.2), (0.25, -0.8)  # relative to the joint at (0, 1, 0)
+
+
+def _wrap_model(tmp_path, *, quadrant="all", ground_wraps=None, pathwrap=None, name="w.osim"):
+    """A link hinged at (0, 1, 0) about z; a muscle from the ground over a cylinder on the
+    hinge axis to the link."""
+    points = _point("o", "/ground", f"{ORIGIN[0]} {1 + ORIGIN[1]} 0") + _point(
+        "i", "/bodyset/link", f"{INSERTION[0]} {INSERTION[1] + 0.5} 0"
+    )
+    text = _document(
+        _body("link"),
+        _pin("pin", "q", "/ground", "/bodyset/link", "0 1 0", "0 0.5 0"),
+        _muscle(points, _pathwrap() if pathwrap is None else pathwrap),
+        ground_wraps=_cylinder(quadrant=quadrant) if ground_wraps is None else ground_wraps,
+    )
+    path = tmp_path / name
+    path.write_text(text)
+    return read_osim(path)
+
+
+def _closed_form(q: float) -> tuple[float, bool]:
+    """Planar path around a circle of radius R centred on the hinge: straight when the chord
+    clears the circle, else tangents plus the arc the short way round."""
+    o = np.array(ORIGIN)
+    c, s = math.cos(q), math.sin(q)
+    i = np.array([c * INSERTION[0] - s * INSERTION[1], s * INSERTION[0] + c * INSERTION[1]])
+    d = i - o
+    t = np.clip(-(o @ d) / (d @ d), 0, 1)
+    if np.linalg.norm(o + t * d) >= R:
+        return float(np.linalg.norm(d)), False
+    do, di = np.linalg.norm(o), np.linalg.norm(i)
+    gamma = math.acos(o @ i / (do * di))
+    arc = gamma - math.acos(R / do) - math.acos(R / di)
+    return math.sqrt(do**2 - R**2) + math.sqrt(di**2 - R**2) + R * arc, True
+
+
+def test_cylinder_on_the_hinge_axis_by_hand(tmp_path):
+    """Wrapped, the path's length is the closed form and its moment arm the radius exactly;
+    straight, the chord. Both states occur over the range of q."""
+    model = _wrap_model(tmp_path)
+    q = np.linspace(-0.6, 0.6, 121)
+    geo = path_geometry(model, {"q": q}, ["m"], ["q"])
+    expected = [_closed_form(v) for v in q]
+    wrapped = np.array([w for _, w in expected])
+    assert wrapped.any() and (~wrapped).any()
+    np.testing.assert_allclose(geo.lengths_m[:, 0], [e for e, _ in expected], atol=1e-12)
+    np.testing.assert_allclose(np.abs(geo.moment_arms_m[wrapped, 0, 0]), R, rtol=1e-9)
+    nodes = geo.nodes["m"]
+    assert (nodes.n[wrapped] == 4).all() and (nodes.n[~wrapped] == 2).all()
+
+
+def test_moment_arm_is_the_length_derivative_and_smooth_at_engagement(tmp_path):
+    model = _wrap_model(tmp_path)
+    q = np.linspace(-0.6, 0.6, 241)
+    h = 1e-6
+    geo = path_geometry(model, {"q": q}, ["m"], ["q"])
+    plus = path_geometry(model, {"q": q + h}, ["m"]).lengths_m[:, 0]
+    minus = path_geometry(model, {"q": q - h}, ["m"]).lengths_m[:, 0]
+    np.testing.assert_allclose(geo.moment_arms_m[:, 0, 0], -(plus - minus) / (2 * h), atol=1e-7)
+    # no jump where the wrap engages: neighbouring moment arms differ by a small step
+    assert np.abs(np.diff(geo.moment_arms_m[:, 0, 0])).max() < 2e-3
+
+
+def test_quadrant_forces_the_side(tmp_path):
+    """With the quadrant on the side the chord misses, the path goes round that side: it wraps
+    at every pose and is longer than the chord."""
+    free = path_geometry(_wrap_model(tmp_path), {"q": np.zeros(1)}, ["m"]).lengths_m[0, 0]
+    chord, wrapped = _closed_form(0.0)
+    assert not wrapped and free == pytest.approx(chord, abs=1e-12)
+    sided = _wrap_model(tmp_path, quadrant="+x", name="sided.osim")  # the chord is on -x
+    geo = path_geometry(sided, {"q": np.zeros(1)}, ["m"])
+    assert geo.nodes["m"].n[0] == 4 and geo.lengths_m[0, 0] > chord + 1e-3
+
+
+def test_finite_cylinder_length(tmp_path):
+    """A cylinder shifted along its axis beyond the path's reach does not wrap."""
+    model = _wrap_model(tmp_path, ground_wraps=_cylinder(translation="0 1 0.8"))
+    q = np.linspace(-0.6, 0.6, 61)
+    geo = path_geometry(model, {"q": q}, ["m"])
+    np.testing.assert_allclose(
+        geo.lengths_m[:, 0],
+        [np.hypot(*np.subtract(_insertion(v), ORIGIN)) for v in q],
+        atol=1e-12,
+    )
+
+
+def _insertion(q):
+    c, s = math.cos(q), math.sin(q)
+    return c * INSERTION[0] - s * INSERTION[1], s * INSERTION[0] + c * INSERTION[1]
+
+
+def _coupled_model(tmp_path, constraint_body=None):
+    """Two hinged links; q2 = 0.5 q1 + 0.1 by a CoordinateCouplerConstraint."""
+    function = (
+        "<coupled_coordinates_function><LinearFunction><coefficients>0.5 0.1</coefficients>"
+        "</LinearFunction></coupled_coordinates_function>"
+        if constraint_body is None
+        else constraint_body
+    )
+    constraint = (
+        '<CoordinateCouplerConstraint name="couple"><isEnforced>true</isEnforced>'
+        f"{function}<independent_coordinate_names>q1</independent_coordinate_names>"
+        "<dependent_coordinate_name>q2</dependent_coordinate_name>"
+        "<scale_factor>1</scale_factor></CoordinateCouplerConstraint>"
+    )
+    joints = _pin("j1", "q1", "/ground", "/bodyset/a", "0 1 0", "0 0.3 0") + _pin(
+        "j2", "q2", "/bodyset/a", "/bodyset/b", "0 -0.3 0", "0 0.3 0"
+    )
+    points = _point("o", "/ground", "0.1 1.2 0") + _point("i", "/bodyset/b", "0.05 -0.2 0")
+    path = tmp_path / "coupled.osim"
+    path.write_text(
+        _document(_body("a") + _body("b"), joints, _muscle(points, ""), constraints=constraint)
+    )
+    return read_osim(path)
+
+
+def test_coupler_sets_the_dependent_and_its_chain_rule(tmp_path):
+    model = _coupled_model(tmp_path)
+    q1 = np.linspace(-0.5, 0.8, 14)
+    q = resolve_coordinates(model, {"q1": q1})
+    np.testing.assert_allclose(q["q2"], 0.5 * q1 + 0.1)
+    geo = path_geometry(model, {"q1": q1}, ["m"], ["q1", "q2"])
+    h = 1e-6
+    lp = path_geometry(model, {"q1": q1 + h}, ["m"]).lengths_m[:, 0]
+    lm = path_geometry(model, {"q1": q1 - h}, ["m"]).lengths_m[:, 0]
+    total = -(lp - lm) / (2 * h)  # the dependent follows
+    np.testing.assert_allclose(geo.moment_arms_m[:, 0, 0], total, atol=1e-8)
+    # per unit rate of the dependent: the same motion, divided by dq2/dq1 = 0.5
+    np.testing.assert_allclose(geo.moment_arms_m[:, 0, 1], total / 0.5, atol=1e-8)
+
+
+def test_missing_coordinates_take_defaults_with_one_warning(tmp_path, caplog):
+    model = _coupled_model(tmp_path)
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        q = resolve_coordinates(model, {"unrelated": np.zeros(3)}, source="k.mot", n_frames=3)
+    notes = [r.getMessage() for r in caplog.records]
+    assert len(notes) == 1 and notes[0].endswith("default values: q1")  # q2 follows q1
+    np.testing.assert_allclose(q["q2"], 0.1)
+
+
+# ---------------------------------------------------------------------------------------------
+# Bad input
+# ---------------------------------------------------------------------------------------------
+
+
+def test_unknown_quadrant(tmp_path):
+    with pytest.raises(ValueError, match=r"WrapCylinder 'cyl' on 'ground': unknown quadrant '\+w'"):
+        _wrap_model(tmp_path, quadrant="+w")
+
+
+def test_wrap_range_outside_the_path(tmp_path):
+    with pytest.raises(
+        ValueError, match=r"'m' PathWrap 'pw' \(wrap object 'cyl'\): range 1 5 is outside the path"
+    ):
+        _wrap_model(tmp_path, pathwrap=_pathwrap(rng="1 5"))
+
+
+def test_wrap_object_on_no_body(tmp_path):
+    with pytest.raises(ValueError, match=r"muscle 'm': PathWrap names wrap object 'nowhere'"):
+        _wrap_model(tmp_path, pathwrap=_pathwrap(obj="nowhere"))
+
+
+def test_coupler_without_its_function(tmp_path):
+    with pytest.raises(
+        ValueError, match=r"CoordinateCouplerConstraint 'couple': missing <coupled_coordinates"
+    ):
+        _coupled_model(tmp_path, constraint_body="")
+
+
+def test_ellipsoid_wrapping_is_refused_naming_muscle_and_wrap(tmp_path):
+    model = _wrap_model(tmp_path, ground_wraps=_cylinder(kind="WrapEllipsoid"))
+    with pytest.raises(ValueError, match=r"muscle 'm' wraps over WrapEllipsoid 'cyl'"):
+        path_geometry(model, {"q": np.zeros(2)}, ["m"])
+
+
+def test_point_inside_the_cylinder_warns_and_stays_straight(tmp_path, caplog):
+    """OpenSim's insideRadius: a segment with an end inside the cylinder does not wrap."""
+    model = _wrap_model(tmp_path, ground_wraps=_cylinder(translation="-0.29 1.2 0"))
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        geo = path_geometry(model, {"q": np.zeros(2)}, ["m"])
+    assert any(
+        "muscle m: path point o lies inside wrap cylinder cyl in 2 of 2 frames" in r.getMessage()
+        for r in caplog.records
+    )
+    assert geo.lengths_m[0, 0] == pytest.approx(_closed_form(0.0)[0], abs=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# Against OpenSim's own geometry
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def rajagopal(shared_data):
+    d = shared_data / "opensim-rajagopal-lai-uhlrich2023"
+    if not d.is_dir():
+        pytest.skip(f"{d} not found")
+    return d
+
+
+def test_agreement_with_opensim_on_a_subset_of_poses(rajagopal, tmp_path):
+    """Every 10th of the oracle's poses, its 40 right-side muscles (wrapped ones included):
+    lengths within 0.5 mm and moment arms within 2 mm of OpenSim's for >= 99 %."""
+    poses, q = read_poses(rajagopal / "oracle" / "poses.csv")
+    keep = slice(0, None, 10)
+    with (rajagopal / "oracle" / "lengths.csv").open() as fh:
+        muscles = next(csv.reader(fh))[1:]
+    coords = ["hip_flexion_r", "hip_adduction_r", "hip_rotation_r", "knee_angle_r"]
+    coords.append("ankle_angle_r")
+    model = read_osim(rajagopal / "RajagopalLaiUhlrich2023.osim")
+    geo = path_geometry(model, {c: v[keep] for c, v in q.items()}, muscles, coords)
+    write_geometry(geo, poses[keep], tmp_path)
+    agreement = compare_geometry(tmp_path, rajagopal / "oracle")
+    assert len(agreement.length_errors) == 40 * len(poses[keep])
+    assert agreement.length_fraction >= 0.99
+    assert agreement.arm_fraction >= 0.99
+    wrapped = {"psoas_r", "iliacus_r", "gasmed_r", "gaslat_r", "glmax1_r", "addlong_r"}
+    worst = {m: le for m, le, _, _, _ in agreement.per_muscle()}
+    assert max(worst[m] for m in wrapped) < 0.5e-3
+
+
+def test_geometry_script_writes_the_oracle_format(rajagopal, tmp_path):
+    from problems.muscle_geometry import main
+
+    poses = tmp_path / "poses.csv"
+    lines = (rajagopal / "oracle" / "poses.csv").read_text().splitlines()
+    poses.write_text("\n".join(lines[:4]) + "\n")
+    summary = main(
+        [
+            "--model",
+            str(rajagopal / "RajagopalLaiUhlrich2023.osim"),
+            "--poses",
+            str(poses),
+            "--out",
+            str(tmp_path / "out"),
+            "--compare",
+            str(rajagopal / "oracle"),
+        ]
+    )
+    for name in ("lengths.csv", "moment_arms.csv"):
+        ours = (tmp_path / "out" / name).read_text().splitlines()[0]
+        assert ours == (rajagopal / "oracle" / name).read_text().splitlines()[0]
+    assert summary["poses"] == 3 and summary["length_fraction"] >= 0.99
