@@ -207,3 +207,41 @@ def tendon_force(strain, curves: CurveSet):
     k_lin = (1.0 - f_toe) / (curves.tendon_strain - e_toe)
     toe = f_toe * np.expm1(k * np.clip(e, 0.0, e_toe) / e_toe) / np.expm1(k)
     return np.where(e <= 0, 0.0, np.where(e > e_toe, f_toe + k_lin * (e - e_toe), toe))
+
+
+def thelen_force_velocity(
+    v_norm, *, af: float, flen: float, extrapolation_threshold: float | None = 0.95
+):
+    r"""Force-velocity multiplier of OpenSim's ``Thelen2003Muscle`` at full activation.
+
+    The relation of :func:`force_velocity` (Thelen 2003, Eqs. 6-7 at :math:`a = 1`, where the
+    active force-length value cancels), as OpenSim inverts it: zero at and below
+    :math:`\tilde v = -1`, and, beyond ``extrapolation_threshold`` :math:`\times F_{len}`
+    (``fv_linear_extrap_threshold``, 0.95 by default), the straight line that continues the
+    eccentric branch with its slope there,
+
+    .. math::
+
+        f_V = f_0 + (\tilde v - \tilde v_0) \frac{k (F_{len} - f_0)^2}{(F_{len} - 1)^2},
+        \quad k = 2 + 2/A_f,\; f_0 = \theta F_{len},\;
+        \tilde v_0 = \frac{(f_0 - 1)(F_{len} - 1)}{k (F_{len} - f_0)} .
+
+    ``extrapolation_threshold=None`` keeps the hyperbola (asymptote :math:`F_{len}`).
+    """
+    v = np.asarray(v_norm, dtype=float)
+    short = np.clip(v, -1.0, 0.0)
+    concentric = (1.0 + short) / (1.0 - short / af)
+    k = 2.0 + 2.0 / af
+    c = k * np.maximum(v, 0.0) / (flen - 1.0)
+    eccentric = (1.0 + c * flen) / (1.0 + c)
+    if extrapolation_threshold is not None:
+        f0 = extrapolation_threshold * flen
+        if not 1.0 < f0 < flen:
+            raise ValueError(
+                f"fv_linear_extrap_threshold {extrapolation_threshold} must lie between "
+                f"1/Flen ({1 / flen:g}) and 1"
+            )
+        v0 = (f0 - 1.0) * (flen - 1.0) / (k * (flen - f0))
+        line = f0 + (v - v0) * k * (flen - f0) ** 2 / (flen - 1.0) ** 2
+        eccentric = np.where(v > v0, line, eccentric)
+    return np.where(v > 0, eccentric, concentric)
