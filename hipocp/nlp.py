@@ -140,12 +140,14 @@ class InstantNLP:
     body_weight_n: float
     aux_bounds: tuple[tuple[float, float, slice], ...] = ()
 
-    def bounds(self, *, thickness_m: float | None = None, f_max_n=None):
-        """Simple bounds of the scaled decision vector (``f_max_n``: this instant's maxima)."""
+    def bounds(self, *, thickness_m: float | None = None, f_max_n=None, f_min_n=None):
+        """Simple bounds of the scaled decision vector (``f_max_n``, ``f_min_n``: this
+        instant's maximum and minimum forces; default the model's maxima and 0)."""
         lay, bw = self.layout, self.body_weight_n
         lbx, ubx = np.full(lay.n_x, -np.inf), np.full(lay.n_x, np.inf)
         f_max = self.model.f_max_n if f_max_n is None else f_max_n
-        lbx[lay.forces], ubx[lay.forces] = 0.0, f_max / bw
+        f_min = 0.0 if f_min_n is None else np.asarray(f_min_n, dtype=float)
+        lbx[lay.forces], ubx[lay.forces] = f_min / bw, f_max / bw
         if lay.translation is not None:
             lim = translation_bounds_mm(self.cartilage, self.options, thickness_m)
             lbx[lay.translation], ubx[lay.translation] = -lim, lim
@@ -166,6 +168,7 @@ class InstantNLP:
             loads.leg_weight_n,
             loads.leg_com_m,
             self.model.f_max_n if loads.f_max_n is None else loads.f_max_n,
+            np.zeros(len(self.model.f_max_n)) if loads.f_passive_n is None else loads.f_passive_n,
             np.zeros(3) if loads.inertial_force_n is None else loads.inertial_force_n,
             np.zeros(3) if loads.inertial_couple_nm is None else loads.inertial_couple_nm,
         ]
@@ -282,9 +285,10 @@ def build_instant_nlp(
     leg_pts = S.sym("leg_points", 3, m)
     grf, cop, m_free = S.sym("grf", 3), S.sym("cop", 3), S.sym("free_moment", 3)
     weight, com = S.sym("leg_weight", 3), S.sym("leg_com", 3)
-    f_max = S.sym("f_max", m)
+    f_max, f_passive = S.sym("f_max", m), S.sym("f_passive", m)
     f_in, m_in = S.sym("inertial_force", 3), S.sym("inertial_couple", 3)
     p_blocks = [ca.vec(pelvis_pts), ca.vec(leg_pts), grf, cop, m_free, weight, com, f_max]
+    p_blocks += [f_passive]
     p_blocks += [f_in, m_in]
     if n_extra:
         extra_arms = S.sym("extra_arms", n_extra, m)
@@ -351,7 +355,7 @@ def build_instant_nlp(
     # objective
     ctx = Context(
         forces_n=forces,
-        activations=forces / f_max,
+        activations=(forces - f_passive) / (f_max - f_passive),
         translation_m=u,
         pressures_pa=pressures,
         muscle_names=tuple(model.muscle_names),

@@ -32,7 +32,8 @@ class Context:
     Attributes
     ----------
     forces_n : muscle element forces (N), an M x 1 CasADi symbol expression.
-    activations : ``forces_n / f_max_n``.
+    activations : ``(forces_n - P) / (f_max_n - P)``, with ``P`` the passive part of each force
+        (``InstantLoads.f_passive_n``; zero unless an instant gives it: ``forces_n / f_max_n``).
     translation_m : femoral-head translation (m), 3 x 1 (zero in rigid mode).
     pressures_pa : face pressures (Pa), F x 1, or ``None`` in rigid mode.
     muscle_names, pcsa_m2, f_max_n : the model's element names, PCSA and maximum forces.

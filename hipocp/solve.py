@@ -121,8 +121,8 @@ def _solve(problem, *, nlp, progress, force_bounds) -> Results:
         femur_rot[k] = loads.femur_rotation
         if loads.hip_rad is not None:
             hip[k] = loads.hip_rad
-        if loads.f_max_n is not None:
-            lbx, ubx = nlp.bounds(f_max_n=loads.f_max_n)
+        if loads.f_max_n is not None or loads.f_min_n is not None:
+            lbx, ubx = nlp.bounds(f_max_n=loads.f_max_n, f_min_n=loads.f_min_n)
         if force_bounds is not None:
             lower, upper = force_bounds(k, previous_forces)
             lbx, ubx = lbx.copy(), ubx.copy()

@@ -201,7 +201,9 @@ class InstantLoads:
 
     Attributes are 3-vectors (N, m, N·m) except ``pelvis_points_m``/``leg_points_m`` (3xM).
     ``femur_rotation`` turns femur-frame vectors into the pelvis frame. Optional: ``f_max_n``,
-    per-element maximum forces at this instant (default: the model's); ``extra_arms_m`` (E x M)
+    per-element maximum forces at this instant (default: the model's); ``f_min_n``, minimum
+    forces (default 0); ``f_passive_n``, the passive part :math:`P` of each force, so that the
+    activation is :math:`(f - P)/(f_{max} - P)` (default 0); ``extra_arms_m`` (E x M)
     and ``extra_loads_nm`` (E) for the whole-leg option: the moment arms of every element and
     the generalised external and gravity load about each extra coordinate, so that
     ``extra_arms_m @ f + extra_loads_nm + reserve = 0``. ``inertial_force_n`` (acting at the
@@ -221,6 +223,8 @@ class InstantLoads:
     femur_rotation: np.ndarray
     hip_rad: np.ndarray | None = None
     f_max_n: np.ndarray | None = None
+    f_min_n: np.ndarray | None = None
+    f_passive_n: np.ndarray | None = None
     extra_arms_m: np.ndarray | None = None
     extra_loads_nm: np.ndarray | None = None
     inertial_force_n: np.ndarray | None = None

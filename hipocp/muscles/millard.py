@@ -170,7 +170,9 @@ def fiber_force_length_curve(
     normalised force, 0.2 at low force, curviness 0.75.
     """
     e0, e1 = strain_at_zero_force, strain_at_one_norm_force
-    given = [v is not None for v in (stiffness_at_low_force, stiffness_at_one_norm_force, curviness)]
+    given = [
+        v is not None for v in (stiffness_at_low_force, stiffness_at_one_norm_force, curviness)
+    ]
     if any(given) and not all(given):
         raise ValueError(f"{name}: give all of {list(FIBER_OPTIONAL)} or none of them")
     if not all(given):

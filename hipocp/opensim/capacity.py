@@ -83,7 +83,9 @@ def _numbers(el: ET.Element | None, source, what) -> dict[str, float]:
             if text.lower() in ("true", "false"):
                 out[child.tag] = float(text.lower() == "true")
             else:
-                raise ValueError(f"{source}: {what}: <{child.tag}> {text!r} is not a number") from None
+                raise ValueError(
+                    f"{source}: {what}: <{child.tag}> {text!r} is not a number"
+                ) from None
     return out
 
 
@@ -129,7 +131,9 @@ def _thelen(props: dict):
 
 
 def _degroote(props: dict):
-    active = partial(degroote.active_force_length, width_scale=props.get("active_force_width_scale", 1.0))
+    active = partial(
+        degroote.active_force_length, width_scale=props.get("active_force_width_scale", 1.0)
+    )
     if props.get("ignore_passive_fiber_force", 0.0):
 
         def passive(l_norm):

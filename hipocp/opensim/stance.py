@@ -25,17 +25,22 @@ ExternalLoads ``.xml`` with its GRF ``.mot``, without importing opensim. Then:
    :math:`-(I_b \alpha_b + \omega_b \times I_b \omega_b)`, by central differences of the
    filtered, spline-interpolated coordinates).
 
-With ``muscle_physiology=True`` the maximum force of each muscle at each instant is
-:math:`F_0 f_L(\tilde l_M) \cos\alpha` with a rigid tendon (fibre length from the path
-length, constant-width pennation) and the Gaussian active force-length curve of
-Thelen (2003) with the model's ``KshapeActive``, as OpenSim's static optimisation uses it
-(force-velocity and passive force are left out).
+With ``muscle_physiology=True`` (default) the maximum force of each muscle at each instant is
+what OpenSim's static optimisation uses, :math:`A = F_0 f_L f_V \cos\alpha` with a rigid
+tendon, each muscle's own curves (Millard2012, DeGrooteFregly2016 or Thelen2003) and the fibre
+velocity from the rate of the path length along the filtered kinematics; the activation
+:math:`f/A` is bounded by the muscle's ``min_control`` (0.01 for Thelen and Millard muscles)
+and 1 (:mod:`hipocp.opensim.capacity`). ``passive_force=True`` adds the passive fibre force
+:math:`P` as a known part of the force (:math:`P + a A`, activation :math:`(f - P)/A`), which
+OpenSim's static optimisation leaves out. ``muscle_physiology=False``: :math:`f \le F_0`.
+
+The stance (step 2) is searched for between ``start_s`` and ``end_s`` when given (to pick one
+stance of a trial with several); every stance found is logged and kept in :class:`StanceInfo`.
 """
 
 from __future__ import annotations
 
 import logging
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,6 +48,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from hipocp.model import MuscleSet
+from hipocp.opensim.capacity import read_muscle_curves, rigid_tendon_capacity
 from hipocp.opensim.files import external_force_columns, read_external_loads, read_storage
 from hipocp.opensim.geometry import body_transforms, path_geometry, resolve_coordinates
 from hipocp.opensim.kinematics import (
@@ -77,6 +83,10 @@ class StanceInfo:
     grf_cutoff_hz: float | None
     hip_muscles: tuple[str, ...]
     extra_coordinates: tuple[str, ...]
+    stances_found_s: tuple[tuple[float, float], ...] = ()
+    search_window_s: tuple[float, float] | None = None
+    muscle_physiology: bool = True
+    passive_force: bool = False
 
 
 def lowpass(values: np.ndarray, rate_hz: float, cutoff_hz: float | None, *, order: int = 4):
@@ -106,35 +116,40 @@ def _sampling_rate(time_s: np.ndarray, source) -> float:
     return 1.0 / step
 
 
-def detect_stance(time_s, vertical_n, *, threshold_n: float = 10.0, within=None, source="GRF"):
-    """Start and end (s) of the longest interval with vertical GRF above ``threshold_n``.
+def stance_intervals(
+    time_s, vertical_n, *, threshold_n: float = 10.0, within=None, source="GRF"
+) -> list[tuple[float, float]]:
+    """Start and end (s) of every interval with vertical GRF above ``threshold_n``, in time order.
 
-    ``within`` = (t0, t1) keeps only intervals inside that range (the kinematics).
+    ``within`` = (t0, t1) keeps only the samples inside that range (an interval cut by it is
+    cut there).
     """
+    time_s = np.asarray(time_s, dtype=float)
     above = np.asarray(vertical_n) > threshold_n
     if within is not None:
         above &= (time_s >= within[0]) & (time_s <= within[1])
     if not above.any():
         raise ValueError(
             f"{source}: the vertical force never exceeds the stance threshold {threshold_n} N"
-            + (f" between {within[0]} s and {within[1]} s" if within is not None else "")
+            + (f" between {within[0]:g} s and {within[1]:g} s" if within is not None else "")
         )
     edges = np.diff(np.concatenate([[0], above.astype(int), [0]]))
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-    k = int(np.argmax(ends - starts))
-    if ends[k] == starts[k]:
+    return [(float(time_s[a]), float(time_s[b])) for a, b in zip(starts, ends, strict=True)]
+
+
+def detect_stance(time_s, vertical_n, *, threshold_n: float = 10.0, within=None, source="GRF"):
+    """Start and end (s) of the longest interval with vertical GRF above ``threshold_n``.
+
+    ``within`` = (t0, t1) keeps only intervals inside that range (the kinematics).
+    """
+    found = stance_intervals(
+        time_s, vertical_n, threshold_n=threshold_n, within=within, source=source
+    )
+    t0, t1 = max(found, key=lambda iv: iv[1] - iv[0])
+    if t1 == t0:
         raise ValueError(f"{source}: the stance above {threshold_n} N is a single sample")
-    return float(time_s[starts[k]]), float(time_s[ends[k]])
-
-
-def _shape_factors(path: Path) -> dict[str, float]:
-    """``KshapeActive`` of every Thelen muscle (default 0.5 where absent)."""
-    out = {}
-    for el in ET.parse(path).getroot().iter():
-        if el.tag.endswith("Muscle") and el.get("name"):
-            k = el.find("KshapeActive")
-            out[el.get("name")] = float(k.text) if k is not None else 0.5
-    return out
+    return t0, t1
 
 
 def _leg_bodies(osim: OsimModel, side: str) -> tuple[str, set[str]]:
@@ -184,14 +199,22 @@ def opensim_stance(
     grf_cutoff_hz: float | None = None,
     equilibrium: str = "hip",
     muscle_physiology: bool = True,
+    passive_force: bool = False,
     inertia: bool = False,
     inertia_step_s: float = 0.005,
+    velocity_step_s: float = 1e-3,
     time_range=None,
+    start_s: float | None = None,
+    end_s: float | None = None,
 ) -> tuple[MuscleSet, StanceLoads, StanceInfo]:
     """Prepare an OpenSim trial for :class:`hipocp.problem.Problem`.
 
     Returns the muscle set of the leg (hip-crossing muscles, or every muscle of the leg with
     ``equilibrium="leg"``), the stance instant by instant and how it was processed.
+    ``time_range`` = (t0, t1) takes that interval as the stance; otherwise the longest stance
+    between ``start_s`` and ``end_s`` (default: the whole kinematics) is taken.
+    ``velocity_step_s`` is the half-step of the central difference of the path lengths that
+    gives their rates (fibre velocities).
     """
     if side not in ("r", "l"):
         raise ValueError(f"side must be 'r' or 'l', got {side!r}")
@@ -224,13 +247,28 @@ def opensim_stance(
         raise ValueError(f"{external_loads_path}: {force.name} has no point identifier")
     t_grf = np.zeros_like(f_grf) if t_grf is None else t_grf
 
-    t0, t1 = time_range or detect_stance(
-        grf_store.time_s,
-        f_grf[:, 1],
-        threshold_n=threshold_n,
-        within=(kin.time_s[0], kin.time_s[-1]),
-        source=grf_path,
+    window = _search_window(kin.time_s, start_s, end_s, kinematics_path)
+    found = stance_intervals(
+        grf_store.time_s, f_grf[:, 1], threshold_n=threshold_n, within=window, source=grf_path
     )
+    if time_range is not None:
+        t0, t1 = (float(t) for t in time_range)
+    else:
+        t0, t1 = detect_stance(
+            grf_store.time_s, f_grf[:, 1], threshold_n=threshold_n, within=window, source=grf_path
+        )
+    if len(found) > 1:
+        log.info(
+            "%s: %d stances above %g N between %g and %g s (%s); taking %g-%g s (choose another "
+            "with start/end)",
+            grf_path,
+            len(found),
+            threshold_n,
+            *window,
+            ", ".join(f"{a:g}-{b:g} s" for a, b in found),
+            t0,
+            t1,
+        )
     names = list(q_all)
     q_filtered = q_all_matrix = np.column_stack([q_all[c] for c in names])
     if kinematics_cutoff_hz is not None:
@@ -278,7 +316,33 @@ def opensim_stance(
     crossing = {name: _crossing_nodes(geometry, name, leg) for name in hip_muscles}
     crosses_hip = np.array([m in hip_muscles for m in muscles])
     f0 = np.array([osim.muscle(m).max_isometric_force for m in muscles])
-    shape = _shape_factors(model_path)
+    capacity = None
+    if muscle_physiology:
+        curves = read_muscle_curves(model_path, muscles)
+
+        def q_at(t):  # coordinates absent from the kinematics stay where q_frames has them
+            values = {c: np.full(len(t), v[0]) for c, v in q_frames.items()}
+            values |= {c: v for c, v in zip(names, spline(t).T, strict=True) if c in values}
+            return resolve_coordinates(osim, values, source=kinematics_path)
+
+        capacity = _capacity(
+            osim,
+            [osim.muscle(m) for m in muscles],
+            curves,
+            q_at,
+            times,
+            geometry,
+            velocity_step_s,
+            kinematics_path,
+        )
+        for name, c in curves.items():
+            if c.max_activation != 1.0:
+                log.warning(
+                    "%s: muscle %s has max_control %g; hipocp bounds its activation by 1",
+                    model_path,
+                    name,
+                    c.max_activation,
+                )
     leg_mass = sum(osim.bodies[b].mass for b in leg)
 
     loads = []
@@ -307,9 +371,12 @@ def opensim_stance(
             leg_pts[:, j] = to_pelvis(distal[i_t])
         com = sum(osim.bodies[b].mass * segment_com(osim, b, poses) for b in leg) / leg_mass
         gravity = np.array([0.0, -GRAVITY_M_S2 * leg_mass, 0.0])
-        f_max = f0.copy()
-        if muscle_physiology:
-            f_max = f0 * _active_fraction(osim, muscles, geometry.lengths_m[i_t], shape)
+        f_max, f_min, f_passive = f0.copy(), None, None
+        if capacity is not None:
+            passive = capacity.passive_n[i_t] if passive_force else np.zeros(len(muscles))
+            f_max = passive + capacity.active_max_n[i_t]
+            f_min = passive + capacity.min_activation * capacity.active_max_n[i_t]
+            f_passive = passive if passive_force else None
         f_in = m_couple = None
         applied = [(force.applied_to_body, p_g, f_g, m_g)]
         applied += [
@@ -349,6 +416,8 @@ def opensim_stance(
                 femur_rotation=mirror @ r_p.T @ poses[femur][0] @ mirror,
                 hip_rad=hip,
                 f_max_n=f_max,
+                f_min_n=f_min,
+                f_passive_n=f_passive,
                 extra_arms_m=extra_arms,
                 extra_loads_nm=extra_loads,
                 inertial_force_n=f_in,
@@ -385,6 +454,10 @@ def opensim_stance(
         grf_cutoff_hz=grf_cutoff_hz,
         hip_muscles=tuple(hip_muscles),
         extra_coordinates=extra,
+        stances_found_s=tuple(found),
+        search_window_s=window,
+        muscle_physiology=muscle_physiology,
+        passive_force=passive_force and muscle_physiology,
     )
     return muscle_set, stance, info
 
@@ -403,17 +476,29 @@ def _crossing_nodes(geometry, name: str, leg: set[str]) -> tuple[np.ndarray, np.
     return nodes.x[rows, first - 1], nodes.x[rows, first]
 
 
-def _active_fraction(osim: OsimModel, muscles, lengths, shape) -> np.ndarray:
-    """:math:`f_L(\\tilde l_M) \\cos\\alpha` with a rigid tendon, floored at 1e-3."""
-    out = np.empty(len(muscles))
-    for j, name in enumerate(muscles):
-        mu = osim.muscle(name)
-        width = mu.optimal_fiber_length * np.sin(mu.pennation_angle_at_optimal)
-        along = max(lengths[j] - mu.tendon_slack_length, 1e-6)
-        fibre = np.hypot(along, width)
-        fl = np.exp(-((fibre / mu.optimal_fiber_length - 1.0) ** 2) / shape.get(name, 0.5))
-        out[j] = max(fl * along / fibre, 1e-3)
-    return out
+def _search_window(time_s, start_s, end_s, source) -> tuple[float, float]:
+    """The interval searched for a stance: ``start_s``-``end_s`` within the kinematics."""
+    lo, hi = float(time_s[0]), float(time_s[-1])
+    a = lo if start_s is None else float(start_s)
+    b = hi if end_s is None else float(end_s)
+    if not b > a:
+        raise ValueError(f"stance search window: start {a:g} s must be before end {b:g} s")
+    if b < lo or a > hi:
+        raise ValueError(
+            f"{source}: the kinematics cover {lo:g}-{hi:g} s, outside the requested stance "
+            f"window {a:g}-{b:g} s"
+        )
+    return max(a, lo), min(b, hi)
+
+
+def _capacity(osim, muscles, curves, q_at, times, geometry, h: float, source):
+    """Rigid-tendon capacity at every instant: the path lengths of ``geometry`` and their
+    rates by central differences (half-step ``h``) along the kinematics spline ``q_at``."""
+    names = [m.name for m in muscles]
+    plus = path_geometry(osim, q_at(times + h), names, source=source, warn_inside=False)
+    minus = path_geometry(osim, q_at(times - h), names, source=source, warn_inside=False)
+    rates = (plus.lengths_m - minus.lengths_m) / (2 * h)
+    return rigid_tendon_capacity(muscles, curves, geometry.lengths_m, rates)
 
 
 def _vee(skew: np.ndarray) -> np.ndarray:
