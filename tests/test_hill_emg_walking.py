@@ -101,7 +101,7 @@ def test_default_trial_comparison(tmp_path):
         assert run["equilibrium"]["max_force_residual_bw"] < 1e-6
         assert run["max_fraction_of_flv_maximum"] <= 1 + 1e-6
         assert set(run["smoothness"]) >= {"rms_rate_per_s", "max_rise_rate_per_s"}
-    assert summary["curves"] == "cardiff" and summary["curves_unverified"]
+    assert summary["curves"] == "cardiff" and "Cardiff" in summary["curves_source"]
     assert (tmp_path / "hcf.png").exists() and (tmp_path / "summary.json").exists()
     assert len(summary_lines(summary)) == 5
 

@@ -3,22 +3,32 @@ r"""Hill-type muscle curves and their parameter sets (the curve half of :mod:`hi
 All quantities are normalised by the maximum isometric force :math:`F_0`, the optimal fibre
 length :math:`l_o` and the maximum contraction velocity :math:`v_{max} l_o`. The curves
 (:class:`CurveSet`): Gaussian active force-length :math:`f_L = \exp(-(\tilde l - 1)^2/\gamma)`
-(:func:`active_force_length`); exponential passive :math:`f_P = (e^{k_{PE} (\tilde l -
-1)/\varepsilon_o} - 1) / (e^{k_{PE}} - 1)` for :math:`\tilde l > 1`
-(:func:`passive_force_length`); the force-velocity curve of Thelen (2003, J Biomech Eng
-125:70-77) solved for the force at full activation (:func:`force_velocity`); the
-exponential-linear tendon curve (:func:`tendon_force`). The sets :data:`THELEN2003` (OpenSim's
-Thelen2003Muscle defaults) and :data:`CARDIFF` (the seed paper's activation dynamics) also carry
-the activation time constants used by :func:`hipocp.muscles.hill.activation_range`.
+(:func:`active_force_length`); the passive curve (:func:`passive_force_length`): Thelen's
+:math:`(e^{k_{PE} (\tilde l - 1)/\varepsilon_o} - 1) / (e^{k_{PE}} - 1)` or Cardiff's
+exponential; the force-velocity curve (:func:`force_velocity`): Thelen's (2003, J Biomech Eng
+125:70-77) relation solved for the force at full activation, or Hill's hyperbola
+(:func:`hill_force_velocity`); the tendon curve (:func:`tendon_force`): Thelen's
+exponential-linear or Cardiff's quadratic-linear. The sets :data:`THELEN2003` (OpenSim's
+Thelen2003Muscle defaults) and :data:`CARDIFF` (Cardiff et al., every constant cited to its
+equation or table; docs/hill_curves.md resolves the paper's inconsistencies) also carry the
+activation time constants used by :func:`hipocp.muscles.hill.activation_range`.
+:func:`thelen_force_velocity` is the force-velocity multiplier of OpenSim's Thelen2003Muscle
+(with its linear extrapolation), used for OpenSim models.
 
 :mod:`hipocp.muscles.hill` re-exports every name defined here.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
+
+FORMS = {
+    "fv_form": ("thelen", "hill"),
+    "passive_form": ("thelen", "exponential"),
+    "tendon_form": ("thelen", "quadratic"),
+}
 
 
 @dataclass(frozen=True)
@@ -31,14 +41,24 @@ class CurveSet:
     active_width : :math:`\\gamma` of the Gaussian active force-length curve.
     passive_shape, passive_strain : :math:`k_{PE}` and the fibre strain
         :math:`\\varepsilon_o` at which the passive force equals :math:`F_0`.
-    fv_curvature : :math:`A_f`, the curvature of the concentric (Hill) hyperbola.
-    fv_eccentric_max : :math:`F_{len}`, the eccentric force asymptote (in :math:`F_0`).
+    fv_curvature : :math:`A_f` (Thelen form) or :math:`a/F_{max}` (Hill form), the curvature of
+        the concentric hyperbola.
+    fv_eccentric_max : :math:`F_{len}` or :math:`F_{ecc}`, the eccentric force asymptote.
     max_velocity : maximum contraction velocity in optimal fibre lengths per second.
     tendon_strain : tendon strain at :math:`F_0`.
     tendon_toe_shape, tendon_toe_force : :math:`k_{toe}` and the force at the end of the
-        exponential toe region (in :math:`F_0`).
+        exponential toe region (in :math:`F_0`), Thelen form.
     tau_act_s, beta : activation time constant and :math:`\\tau_{act}/\\tau_{deact}`.
-    unverified : the fields whose values could not be checked against ``source``.
+    fv_form : ``"thelen"`` (:func:`force_velocity`) or ``"hill"`` (Hill's hyperbola with
+        :math:`a/F_{max}` = ``fv_curvature``, :math:`b/v_{max}` = ``fv_b``, and the eccentric
+        constants ``fv_curvature_ecc``, ``fv_b_ecc``).
+    passive_form : ``"thelen"`` or ``"exponential"``,
+        :math:`e^{k_{PE} (\\tilde l - 1)} / e^{n}` for :math:`\\tilde l \\ge 1` with
+        :math:`n` = ``passive_normaliser``.
+    tendon_form : ``"thelen"`` or ``"quadratic"``, :math:`c \\varepsilon^2` up to
+        ``tendon_toe_end`` then :math:`k \\varepsilon + d` (``tendon_toe_coefficient``,
+        ``tendon_slope``, ``tendon_offset``).
+    damping_ns_per_m : fibre damping :math:`B_m`; the damping force is :math:`B_m v_M` (N).
     """
 
     name: str
@@ -54,7 +74,18 @@ class CurveSet:
     tendon_toe_force: float
     tau_act_s: float
     beta: float
-    unverified: tuple[str, ...] = ()
+    fv_form: str = "thelen"
+    fv_b: float = 0.25
+    fv_curvature_ecc: float = 0.25
+    fv_b_ecc: float = 0.25
+    passive_form: str = "thelen"
+    passive_normaliser: float = 5.0
+    tendon_form: str = "thelen"
+    tendon_toe_coefficient: float = 0.0
+    tendon_toe_end: float = 0.0
+    tendon_slope: float = 0.0
+    tendon_offset: float = 0.0
+    damping_ns_per_m: float = 0.0
 
     def __post_init__(self):
         positive = (
@@ -66,16 +97,32 @@ class CurveSet:
             "tendon_strain",
             "tendon_toe_shape",
             "tau_act_s",
+            "fv_b",
+            "fv_b_ecc",
         )
         bad = [k for k in positive if not getattr(self, k) > 0]
         if bad:
             raise ValueError(f"curve set {self.name!r}: {bad} must be positive")
+        for key, allowed in FORMS.items():
+            if getattr(self, key) not in allowed:
+                raise ValueError(
+                    f"curve set {self.name!r}: {key} {getattr(self, key)!r} is not one of {allowed}"
+                )
         if not self.fv_eccentric_max > 1:
             raise ValueError(f"curve set {self.name!r}: fv_eccentric_max must exceed 1")
         if not 0 < self.tendon_toe_force < 1:
             raise ValueError(f"curve set {self.name!r}: tendon_toe_force must be in (0, 1)")
         if not 0 < self.beta <= 1:
             raise ValueError(f"curve set {self.name!r}: beta must be in (0, 1]")
+        if self.damping_ns_per_m < 0:
+            raise ValueError(f"curve set {self.name!r}: damping_ns_per_m must be >= 0")
+        if self.tendon_form == "quadratic" and not (
+            self.tendon_toe_coefficient > 0 and self.tendon_toe_end > 0 and self.tendon_slope > 0
+        ):
+            raise ValueError(
+                f"curve set {self.name!r}: the quadratic tendon needs positive "
+                "tendon_toe_coefficient, tendon_toe_end and tendon_slope"
+            )
 
     @property
     def tau_deact_s(self) -> float:
@@ -84,9 +131,12 @@ class CurveSet:
 
     @property
     def tendon_toe_strain(self) -> float:
-        """Strain at the end of the toe region: where the exponential toe meets the line
-        through :math:`(\\varepsilon_{toe}, F_{toe})` and :math:`(\\varepsilon_o, 1)` with the
-        same slope (Thelen 2003, whose rounded value is :math:`0.609 \\varepsilon_o`)."""
+        """Strain at the end of the toe region. Thelen form: where the exponential toe meets
+        the line through :math:`(\\varepsilon_{toe}, F_{toe})` and :math:`(\\varepsilon_o, 1)`
+        with the same slope (Thelen 2003, whose rounded value is :math:`0.609
+        \\varepsilon_o`); quadratic form: ``tendon_toe_end``."""
+        if self.tendon_form == "quadratic":
+            return self.tendon_toe_end
         k, f = self.tendon_toe_shape, self.tendon_toe_force
         ek = np.exp(k)
         return f * k * ek * self.tendon_strain / ((1 - f) * (ek - 1) + f * k * ek)
@@ -115,33 +165,42 @@ THELEN2003 = CurveSet(
 """The curves OpenSim users know. OpenSim scales the time constants with the activation; the
 first-order law here uses them as constants."""
 
-CARDIFF = replace(
-    THELEN2003,
+CARDIFF = CurveSet(
     name="cardiff",
     source=(
-        "Cardiff et al., 'Development of Mapped Stress-Field Boundary Conditions Based on a "
-        "Hill-Type Muscle Model' (activation dynamics: tau_act = 0.012 s, beta = 0.5; its "
-        "Table I force-velocity shape parameters, exponential passive curve and tendon "
-        "curve). The paper's tables were not available when this set was written: only "
-        "tau_act and beta are checked (from the issue that quotes them); every other value "
-        "is a placeholder equal to the thelen2003 set, listed in `unverified`. Replace them "
-        "with dataclasses.replace once read from the paper."
+        "Cardiff P, Karac A, FitzPatrick D, Flavin R, Ivankovic A. Development of mapped "
+        "stress-field boundary conditions based on a Hill-type muscle model. Int J Numer Meth "
+        "Biomed Eng 2014: Table I (force-velocity), Eq. 2 (force-velocity, normalised by "
+        "F_max), Eq. 3 (passive), Eq. 4 (damping, N s/m), Eqs. 5-6 (activation), Eq. 7 "
+        "(tendon). The paper's active force-length constant is not among them: the Gaussian "
+        "width of Thelen (2003), 0.45, is used. Readings of the paper's inconsistencies: "
+        "docs/hill_curves.md"
     ),
-    tau_act_s=0.012,
-    beta=0.5,
-    unverified=(
-        "active_width",
-        "passive_shape",
-        "passive_strain",
-        "fv_curvature",
-        "fv_eccentric_max",
-        "max_velocity",
-        "tendon_strain",
-        "tendon_toe_shape",
-        "tendon_toe_force",
-    ),
+    active_width=0.45,  # not in the paper's constants: Thelen 2003 (docs/hill_curves.md)
+    passive_form="exponential",  # Eq. 3: f_pl = exp(10 (l - 1)) / exp(5), l >= 1
+    passive_shape=10.0,  # Eq. 3, strain coefficient
+    passive_normaliser=5.0,  # Eq. 3, exp(5) in the denominator
+    passive_strain=0.5,  # Eq. 3 reaches F_max at l = 1 + 5/10 (implied, not a constant)
+    fv_form="hill",  # Eq. 2, divided by F_max
+    fv_curvature=0.25,  # Table I, a / F_max
+    fv_b=0.25,  # Table I, b / v_max
+    fv_curvature_ecc=0.25,  # Table I, a' / F_max
+    fv_b_ecc=0.25,  # Table I, b' / v_max
+    fv_eccentric_max=1.8,  # Table I, F_ecc
+    max_velocity=10.0,  # Table I, v_max in optimal fibre lengths per second
+    tendon_form="quadratic",  # Eq. 7
+    tendon_toe_coefficient=1480.3,  # Eq. 7, F_t/F_max = 1480.3 eps^2 in the toe
+    tendon_toe_end=0.0127,  # Eq. 7, end of the toe region
+    tendon_slope=37.5,  # Eq. 7, linear part 37.5 eps - 0.2375
+    tendon_offset=-0.2375,  # Eq. 7
+    tendon_strain=(1.0 + 0.2375) / 37.5,  # Eq. 7 at F_t = F_max (0.033, implied)
+    tendon_toe_shape=3.0,  # unused by the quadratic tendon (Thelen form only)
+    tendon_toe_force=1480.3 * 0.0127**2,  # Eq. 7 at the end of the toe (0.239, implied)
+    damping_ns_per_m=1.0,  # Eq. 4, B_m
+    tau_act_s=0.012,  # Eqs. 5-6, tau_act
+    beta=0.5,  # Eqs. 5-6, tau_deact = tau_act / beta (K_act = 1)
 )
-"""The seed paper's set (activation dynamics checked; curve values unverified placeholders)."""
+"""The seed paper's curves (Cardiff et al.), each constant cited to its equation or table."""
 
 CURVE_SETS = {c.name: c for c in (CARDIFF, THELEN2003)}
 
@@ -162,10 +221,14 @@ def active_force_length(l_norm, curves: CurveSet):
 
 
 def passive_force_length(l_norm, curves: CurveSet):
-    """:math:`f_P = (e^{k (\\tilde l - 1)/\\varepsilon_o} - 1)/(e^k - 1)` above the optimal
-    length, 0 below; 1 at :math:`\\tilde l = 1 + \\varepsilon_o`."""
+    """Thelen form: :math:`f_P = (e^{k (\\tilde l - 1)/\\varepsilon_o} - 1)/(e^k - 1)` above the
+    optimal length, 0 below; 1 at :math:`\\tilde l = 1 + \\varepsilon_o`. Exponential form
+    (Cardiff Eq. 3): :math:`e^{k (\\tilde l - 1)}/e^{n}` from the optimal length on (a step of
+    :math:`e^{-n}` there), 0 below."""
     x = np.asarray(l_norm, dtype=float) - 1.0
     k = curves.passive_shape
+    if curves.passive_form == "exponential":
+        return np.where(x >= 0, np.exp(k * np.maximum(x, 0.0) - curves.passive_normaliser), 0.0)
     value = np.expm1(k * np.maximum(x, 0.0) / curves.passive_strain) / np.expm1(k)
     return np.where(x > 0, value, 0.0)
 
@@ -186,8 +249,10 @@ def force_velocity(v_norm, curves: CurveSet):
     so :math:`f_V(0) = 1`, :math:`f_V(-1) = 0` (0 beyond), :math:`f_V \to F_{len}` as
     :math:`\tilde v \to \infty`, and the eccentric slope at 0 is twice the concentric one.
     The activation scaling of :math:`v_{max}` in Thelen's model is left out (so the force
-    stays affine in the activation).
+    stays affine in the activation). With ``fv_form="hill"``: :func:`hill_force_velocity`.
     """
+    if curves.fv_form == "hill":
+        return hill_force_velocity(v_norm, curves)
     v = np.asarray(v_norm, dtype=float)
     af, flen = curves.fv_curvature, curves.fv_eccentric_max
     short = np.clip(v, -1.0, 0.0)
@@ -197,11 +262,44 @@ def force_velocity(v_norm, curves: CurveSet):
     return np.where(v > 0, eccentric, concentric)
 
 
+def hill_force_velocity(v_norm, curves: CurveSet):
+    r"""Hill's hyperbola, normalised (Cardiff Eq. 2 divided by :math:`F_{max}`).
+
+    Fibre velocity :math:`	ilde v = v/v_{max}`, negative when shortening:
+
+    .. math::
+
+        f_V = rac{b + a 	ilde v}{b - 	ilde v} \quad (-1 \le 	ilde v \le 0), \qquad
+        f_V = F_{ecc} - rac{(F_{ecc} - 1)\, c}{c + 	ilde v}, \;
+        c = rac{(F_{ecc} - 1)\, b'}{1 + a'} \quad (	ilde v > 0),
+
+    with :math:`a, b, a', b'` of Table I in units of :math:`F_{max}` and :math:`v_{max}`. The
+    concentric branch is 1 at rest and 0 at :math:`	ilde v = -1` (when :math:`a = b`; 0 also
+    beyond); the eccentric branch is the hyperbola that rises from 1 to the asymptote
+    :math:`F_{ecc}` with the slope :math:`(1 + a')/b'` at rest, the mirror image of the
+    concentric slope :math:`(1 + a)/b` (docs/hill_curves.md: the reading of Eq. 2's second
+    branch and its sign convention).
+    """
+    v = np.asarray(v_norm, dtype=float)
+    a, b = curves.fv_curvature, curves.fv_b
+    f_ecc = curves.fv_eccentric_max
+    short = np.clip(v, -1.0, 0.0)
+    concentric = np.maximum((b + a * short) / (b - short), 0.0)
+    c = (f_ecc - 1.0) * curves.fv_b_ecc / (1.0 + curves.fv_curvature_ecc)
+    eccentric = f_ecc - (f_ecc - 1.0) * c / (c + np.maximum(v, 0.0))
+    return np.where(v > 0, eccentric, concentric)
+
+
 def tendon_force(strain, curves: CurveSet):
-    r"""Tendon force (in :math:`F_0`) at a tendon strain: exponential toe
-    :math:`F_{toe} (e^{k \varepsilon/\varepsilon_{toe}} - 1)/(e^k - 1)` up to
-    :math:`\varepsilon_{toe}`, then linear through :math:`(\varepsilon_o, 1)`; 0 when slack."""
+    r"""Tendon force (in :math:`F_0`) at a tendon strain; 0 when slack. Thelen form:
+    exponential toe :math:`F_{toe} (e^{k arepsilon/arepsilon_{toe}} - 1)/(e^k - 1)` up to
+    :math:`arepsilon_{toe}`, then linear through :math:`(arepsilon_o, 1)`. Quadratic form
+    (Cardiff Eq. 7): :math:`c arepsilon^2` up to the toe end, then :math:`k arepsilon + d`."""
     e = np.asarray(strain, dtype=float)
+    if curves.tendon_form == "quadratic":
+        toe = curves.tendon_toe_coefficient * np.maximum(e, 0.0) ** 2
+        line = curves.tendon_slope * e + curves.tendon_offset
+        return np.where(e <= 0, 0.0, np.where(e > curves.tendon_toe_end, line, toe))
     k, f_toe = curves.tendon_toe_shape, curves.tendon_toe_force
     e_toe = curves.tendon_toe_strain
     k_lin = (1.0 - f_toe) / (curves.tendon_strain - e_toe)

@@ -44,11 +44,12 @@ step. Zajac's (1989, Crit Rev Biomed Eng 17:359-411) bilinear form
 the same bounds, but the steady state :math:`u/(\beta + (1 - \beta) u)`; which of the two the
 seed paper integrates was not checked, and the asymmetric law is used for EMG.
 
-Curves (:class:`CurveSet`): Gaussian active force-length :math:`f_L = \exp(-(\tilde l -
-1)^2/\gamma)`; exponential passive :math:`f_P = (e^{k_{PE} (\tilde l - 1)/\varepsilon_o} - 1)
-/ (e^{k_{PE}} - 1)` for :math:`\tilde l > 1`; the force-velocity curve of Thelen (2003) solved
-for the force at full activation (:func:`force_velocity`); the exponential-linear tendon curve
-(:func:`tendon_force`).
+Curves (:class:`CurveSet`, :mod:`hipocp.muscles.curves`): Gaussian active force-length
+:math:`f_L = \exp(-(\tilde l - 1)^2/\gamma)`; the passive, force-velocity and tendon curves
+of Thelen (2003), or those of Cardiff et al. (the ``cardiff`` set: exponential passive curve,
+Hill's hyperbola, quadratic-linear tendon). A set with fibre damping :math:`B_m` adds the
+damping force :math:`B_m v_M` (N, rigid-tendon fibre velocity) to the passive part
+:math:`P` (floored at 0).
 """
 
 from __future__ import annotations
@@ -68,6 +69,7 @@ from hipocp.muscles.curves import (  # noqa: F401  (re-exported: the curve half 
     active_force_length,
     curve_set,
     force_velocity,
+    hill_force_velocity,
     passive_force_length,
     tendon_force,
 )
@@ -334,6 +336,8 @@ def hill_stance(
         fl, fp = active_force_length(l_norm, curves), passive_force_length(l_norm, curves)
         passive = f0 * fp * cos_a
         active = f0 * fl * fv * cos_a
+        if curves.damping_ns_per_m:  # B_m v_M in newtons, along the tendon
+            passive = np.maximum(passive + curves.damping_ns_per_m * cos_a**2 * rate, 0.0)
     else:
         if np.any(l_ts <= 0):
             raise ValueError("a compliant tendon needs positive tendon slack lengths")
@@ -346,6 +350,8 @@ def hill_stance(
                 l1, f_1 = _equilibrium(lmt[k, j], arch, 1.0, fv[k, j], curves)
                 l_norm[k, j], passive[k, j], total[k, j] = l1 / l_opt[j], f_0, f_1
         passive, active = passive * f0, (total - passive) * f0
+        if curves.damping_ns_per_m:  # B_m v_M (N), rigid-tendon fibre velocity
+            passive = np.maximum(passive + curves.damping_ns_per_m * cos_a**2 * rate, 0.0)
         fl, fp = active_force_length(l_norm, curves), passive_force_length(l_norm, curves)
         cos_a = np.sqrt(np.maximum(1.0 - (width / (l_norm * l_opt)) ** 2, 0.0))
         notes.append(

@@ -205,7 +205,7 @@ def hill_vs_ideal(
         "n_instants": n_instants,
         "mode": mode,
         "curves": curve_set.name,
-        "curves_unverified": list(curve_set.unverified),
+        "curves_source": curve_set.source,
         "muscle_parameters": params.source,
         "ideal": equilibrium_summary(ideal),
     }
@@ -366,7 +366,7 @@ def emg_walking(
             "n_instants": n_instants,
         },
         "curves": curve_set.name,
-        "curves_unverified": list(curve_set.unverified),
+        "curves_source": curve_set.source,
         "tendon": tendon,
         "hill_state": hill_state(hs),
         "emg": {

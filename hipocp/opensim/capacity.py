@@ -40,14 +40,14 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from hipocp.muscles import degroote, millard
-from hipocp.muscles.curves import thelen_force_velocity
+from hipocp.muscles.curves import THELEN2003, tendon_force, thelen_force_velocity
 
 SUPPORTED = ("Millard2012EquilibriumMuscle", "DeGrooteFregly2016Muscle", "Thelen2003Muscle")
 CAPACITY_FLOOR = 1e-3
@@ -58,13 +58,15 @@ CAPACITY_FLOOR = 1e-3
 @dataclass(frozen=True)
 class MuscleCurves:
     """One muscle's capacity curves (normalised fibre length and velocity in, multiplier out),
-    its maximum contraction velocity (optimal lengths per second) and activation range."""
+    its tendon curve (normalised tendon length in; not used with a rigid tendon), its maximum
+    contraction velocity (optimal lengths per second) and activation range."""
 
     name: str
     kind: str
     active_force_length: Callable
     passive_force_length: Callable
     force_velocity: Callable
+    tendon_force_length: Callable
     max_contraction_velocity: float
     min_activation: float
     max_activation: float
@@ -94,6 +96,7 @@ def _millard(el: ET.Element, props: dict, source, name: str):
     active = _numbers(el.find("ActiveForceLengthCurve"), source, what)
     fv = _numbers(el.find("ForceVelocityCurve"), source, what)
     fiber = _numbers(el.find("FiberForceLengthCurve"), source, what)
+    tendon = _numbers(el.find("TendonForceLengthCurve"), source, what)
     damped = props.get("fiber_damping", 0.1) >= 0.001
     rigid = bool(props.get("ignore_tendon_compliance", 0.0))
     active, fv = millard.finalised_properties(active, fv, damped=damped, rigid_tendon=rigid)
@@ -102,6 +105,7 @@ def _millard(el: ET.Element, props: dict, source, name: str):
             millard.active_force_length_curve(**active, name=f"{name} ActiveForceLengthCurve"),
             millard.fiber_force_length_curve(**fiber, name=f"{name} FiberForceLengthCurve"),
             millard.force_velocity_curve(**fv, name=f"{name} ForceVelocityCurve"),
+            millard.tendon_force_length_curve(**tendon, name=f"{name} TendonForceLengthCurve"),
         )
     except TypeError as err:  # an unknown property name
         raise ValueError(f"{source}: {what}: {err}") from None
@@ -127,7 +131,12 @@ def _thelen(props: dict):
         flen=props.get("Flen", 1.4),
         extrapolation_threshold=props.get("fv_linear_extrap_threshold", 0.95),
     )
-    return (active, passive, fv), props.get("minimum_activation", 0.01)
+    tendon_set = replace(THELEN2003, tendon_strain=props.get("FmaxTendonStrain", 0.04))
+
+    def tendon(lt_norm):
+        return tendon_force(np.asarray(lt_norm, dtype=float) - 1.0, tendon_set)
+
+    return (active, passive, fv, tendon), props.get("minimum_activation", 0.01)
 
 
 def _degroote(props: dict):
@@ -143,7 +152,11 @@ def _degroote(props: dict):
             degroote.passive_force_length,
             strain_at_one_norm_force=props.get("passive_fiber_strain_at_one_norm_force", 0.6),
         )
-    return (active, passive, degroote.force_velocity), 0.0
+    tendon = partial(
+        degroote.tendon_force_length,
+        strain_at_one_norm_force=props.get("tendon_strain_at_one_norm_force", 0.049),
+    )
+    return (active, passive, degroote.force_velocity, tendon), 0.0
 
 
 def read_muscle_curves(path, names=None) -> dict[str, MuscleCurves]:
@@ -183,6 +196,7 @@ def read_muscle_curves(path, names=None) -> dict[str, MuscleCurves]:
             active_force_length=curves[0],
             passive_force_length=curves[1],
             force_velocity=curves[2],
+            tendon_force_length=curves[3],
             max_contraction_velocity=props.get("max_contraction_velocity", 10.0),
             min_activation=props.get("min_control", a_min),
             max_activation=props.get("max_control", 1.0),
