@@ -48,6 +48,8 @@ def write_results(res: Results, out_dir, *, prefix: str = "") -> list[Path]:
     Tables: ``muscle_forces.csv`` (N, one column per element), ``muscle_group_forces.csv``,
     ``hcf.csv`` (pelvis and femur frames, N and BW), ``head_translation.csv`` (mm),
     ``contact.csv`` (peak/mean pressure MPa, area mm², centre of pressure mm),
+    ``reserves.csv`` when the problem has reserve moments (N·m; the hip reserve about the
+    pelvis-frame axes, then one per extra coordinate, :attr:`Results.reserve_names`),
     ``solver.csv`` (status, solved flag and reason, iterations, time, residuals, terms).
     """
     out = Path(out_dir)
@@ -93,6 +95,8 @@ def write_results(res: Results, out_dir, *, prefix: str = "") -> list[Path]:
                 ]
             ),
         )
+    if res.reserve_nm is not None:
+        table("reserves.csv", [f"reserve_{n}_nm" for n in res.reserve_names], res.reserve_nm)
     term_names = list(res.records[0].terms) if res.records else []
     header = [
         "time_s",

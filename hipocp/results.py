@@ -77,6 +77,15 @@ class Results:
         return len(self.time_s)
 
     @property
+    def reserve_names(self) -> tuple[str, ...]:
+        """Labels of the columns of ``reserve_nm``: the hip reserve about the pelvis-frame
+        axes at the hip centre (``hip_x``, ``hip_y``, ``hip_z``), then one per extra
+        coordinate of the whole-leg equilibrium."""
+        if self.reserve_nm is None:
+            return ()
+        return ("hip_x", "hip_y", "hip_z", *self.extra_coordinates)[: self.reserve_nm.shape[1]]
+
+    @property
     def solved(self) -> np.ndarray:
         return np.array([r.solved for r in self.records])
 
@@ -100,6 +109,15 @@ class Results:
     @property
     def hcf_magnitude_n(self) -> np.ndarray:
         return np.linalg.norm(self.hcf_pelvis_n, axis=1)
+
+    def _reserve_maxima(self) -> dict[str, float] | None:
+        """Largest absolute reserve moment (N·m) of each reserve over the solved instants."""
+        if self.reserve_nm is None:
+            return None
+        values = np.abs(np.asarray(self.reserve_nm, dtype=float))[self.solved]
+        if not len(values):
+            return {name: None for name in self.reserve_names}
+        return {n: float(v) for n, v in zip(self.reserve_names, values.max(axis=0), strict=True)}
 
     def summary(self, *, reserve_limit_bwm: float = RESERVE_LIMIT_BWM) -> dict:
         """Scalar summary of the stance (the fields of ``summary.json``).
@@ -145,6 +163,7 @@ class Results:
                 for r in self.records
                 if not r.solved
             ],
+            "max_abs_reserve_nm": self._reserve_maxima(),
             "ipopt_iterations_total": int(sum(r.iterations for r in self.records)),
             "solve_time_s_total": float(np.sum(times)),
             "solve_time_ms_median": float(1e3 * np.median(times)),

@@ -2,11 +2,15 @@
 
     python problems/opensim_trial.py --model M.osim --kinematics K.mot \\
         --external-loads L.xml [--grf G.mot] --side r --out DIR \\
-        [--mode coupled|rigid|uncoupled] [--equilibrium hip|leg] [--cartilage C.stl]
+        [--mode coupled|rigid|uncoupled] [--equilibrium hip|leg] [--cartilage C.stl] \\
+        [--start S --end E] [--passive-force]
 
 In coupled mode (default) the stance is solved coupled and uncoupled and compared; the rigid
-mode is OpenSim-style static optimisation plus joint reaction. Outputs as the default problem
-(tables, summary.json, figures, pressure series) plus ``.sto`` tables for OpenSim.
+mode is OpenSim-style static optimisation plus joint reaction. ``--start``/``--end`` (s) pick
+which stance of the trial to solve (the longest stance above the threshold between them); the
+stance taken is printed and kept in ``summary.json`` (``stance``). Outputs as the default
+problem (tables, summary.json, figures, pressure series), the reserve moments
+(``*_reserves.csv``, their maxima in ``summary.json``) plus ``.sto`` tables for OpenSim.
 """
 
 from __future__ import annotations
@@ -45,6 +49,17 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_objective(ap, default="activation_squared", why="as OpenSim's static optimisation")
     ap.add_argument("--threshold", type=float, default=10.0, help="stance threshold (N)")
     ap.add_argument(
+        "--start", type=float, help="search for the stance from this time (s; default: the start)"
+    )
+    ap.add_argument(
+        "--end", type=float, help="search for the stance up to this time (s; default: the end)"
+    )
+    ap.add_argument(
+        "--passive-force",
+        action="store_true",
+        help="add the passive fibre force to the muscles (OpenSim's static optimisation omits it)",
+    )
+    ap.add_argument(
         "--kinematics-cutoff",
         type=float,
         default=6.0,
@@ -73,6 +88,9 @@ def build_problem(args) -> tuple[Problem, object]:
         grf_cutoff_hz=args.grf_cutoff or None,
         equilibrium=args.equilibrium,
         inertia=not args.quasi_static,
+        start_s=args.start,
+        end_s=args.end,
+        passive_force=args.passive_force,
     )
     cartilage = None
     if args.mode != "rigid":
@@ -97,6 +115,12 @@ def build_problem(args) -> tuple[Problem, object]:
 def main(argv=None) -> dict:
     args = parse_args(argv)
     problem, info = build_problem(args)
+    others = [f"{a:g}-{b:g} s" for a, b in info.stances_found_s]
+    print(
+        f"stance {info.start_s:g}-{info.end_s:g} s ({info.side} side; stances above "
+        f"{info.threshold_n:g} N between {info.search_window_s[0]:g} and "
+        f"{info.search_window_s[1]:g} s: {', '.join(others)})"
+    )
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     progress = not args.no_progress
@@ -112,6 +136,10 @@ def main(argv=None) -> dict:
     summary["stance"] = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(info).items()}
     write_summary(summary, out / "summary.json")
     print("\n".join(summary_lines(summary, out)))
+    reserves = summary.get("max_abs_reserve_nm") or {}
+    if any(v is not None for v in reserves.values()):
+        name = max(reserves, key=lambda k: reserves[k] or 0.0)
+        print(f"largest reserve moment {reserves[name]:.3g} N·m ({name}; all in *reserves.csv)")
     return summary
 
 

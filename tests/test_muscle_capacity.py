@@ -209,3 +209,43 @@ def test_millard_curves_match_opensim(shared_data):
         worst[r["curve"]] = max(worst[r["curve"]], abs(float(value) - float(r["value"])))
     assert set(worst) == set(attr)
     assert max(worst.values()) < 1e-3, dict(worst)
+
+
+def test_passive_force_and_minimum_activation_in_the_nlp():
+    """F = P + a A with a >= a_min, objective sum a^2, one moment equation (planar toys of
+    test_analytic): a_j = M' z_j A_j / sum_k z_k^2 A_k^2 with M' = M - sum_k z_k (P_k +
+    a_min,k A_k [antagonists at their bound])."""
+    from dataclasses import replace
+
+    from toys import planar_model, static_trial
+
+    from hipocp.muscles.hill import stance_loads
+    from hipocp.objectives import builtin_term
+    from hipocp.problem import Problem
+    from hipocp.solve import solve
+
+    f_grf, b = 700.0, 0.1
+    z = np.array([0.07, 0.04, -0.03])
+    muscles = [(n, (0.0, 0.05, zj), (0.0, -0.05, zj), 4e-4) for n, zj in zip("abc", z, strict=True)]
+    model = planar_model(muscles)
+    trial = static_trial((0.0, f_grf, 0.0), (0.0, -0.9, -b))
+    problem = Problem(model=model, trial=trial, cartilage=None, mode="rigid", n_instants=3)
+    stance = stance_loads(problem)
+    passive, active, a_min = np.array([50.0, 20.0, 30.0]), np.array([900.0, 600.0, 500.0]), 0.05
+    loads = tuple(
+        replace(ld, f_max_n=passive + active, f_min_n=passive + a_min * active, f_passive_n=passive)
+        for ld in stance.loads
+    )
+    problem = replace(
+        problem, trial=replace(stance, loads=loads), terms=(builtin_term("activation_squared"),)
+    )
+    res = solve(problem.with_options(reserve_weight=1e10), progress=False)
+    assert res.solved.all()
+    antagonist = passive[2] + a_min * active[2]
+    m_rest = f_grf * b - z @ np.append(passive[:2], 0.0) - z[2] * antagonist
+    a = m_rest * z[:2] * active[:2] / np.sum(z[:2] ** 2 * active[:2] ** 2)
+    expected = np.append(passive[:2] + a * active[:2], antagonist)
+    np.testing.assert_allclose(res.forces_n, np.tile(expected, (3, 1)), rtol=1e-6)
+    assert res.records[0].terms["activation_squared"] == pytest.approx(
+        np.sum(a**2) + a_min**2, rel=1e-6
+    )

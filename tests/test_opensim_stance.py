@@ -66,13 +66,15 @@ def test_stance_loads_are_physically_consistent(tutorial):
 
 
 def test_rigid_mode_agrees_with_opensim_joint_reaction(tutorial, reference):
-    """Target: RMS difference within 10 % of OpenSim's peak, with whole-leg equilibrium."""
+    """Target: RMS difference within 5 % of OpenSim's peak, with whole-leg equilibrium and the
+    muscle capacity OpenSim's static optimisation uses (force-length-velocity, pennation,
+    activation from min_control to 1)."""
     problem, _ = tutorial
     res = solve(problem, progress=False)
     assert res.solved.all()
     agreement = reaction_agreement(res, *reference)
-    assert agreement["rms_diff_pct_of_peak"] < 10.0
-    assert abs(agreement["peak_diff_pct_of_peak"]) < 10.0
+    assert agreement["rms_diff_pct_of_peak"] < 5.0
+    assert abs(agreement["peak_diff_pct_of_peak"]) < 5.0
     assert agreement["reference_peak_bw"] == pytest.approx(3.75, abs=0.01)
     # reserves at the hip, knee, ankle, subtalar and mtp stay negligible
     assert np.abs(res.reserve_nm).max() < 1.0
@@ -175,10 +177,70 @@ def test_opensim_trial_script_writes_outputs(shared_data, tmp_path):
     assert summary["instants_solved"] == 11
     for name in ("rigid_hcf.csv", "rigid_muscle_forces.sto", "rigid_hcf.sto", "summary.json"):
         assert (tmp_path / "out" / name).is_file()
+    # three right stances in the IK file; the longest is taken, and all are reported
+    assert len(summary["stance"]["stances_found_s"]) == 3
+    reserves = summary["max_abs_reserve_nm"]
+    assert set(reserves) == {"hip_x", "hip_y", "hip_z", "knee_angle_r", "ankle_angle_r",
+                             "subtalar_angle_r", "mtp_angle_r"}  # fmt: skip
+    header = (tmp_path / "out" / "rigid_reserves.csv").read_text().splitlines()[0].split(",")
+    assert header[:3] == ["time_s", "stance_pct", "reserve_hip_x_nm"]
+    assert "reserve_knee_angle_r_nm" in header
     from hipocp.opensim.files import read_storage
 
     sto = read_storage(tmp_path / "out" / "rigid_hcf.sto")
     assert sto.n_rows == 11 and "hcf_femur_y_n" in sto.columns
+
+
+def test_opensim_trial_start_and_end_pick_the_stance(shared_data, tmp_path, capsys):
+    from problems import opensim_trial
+
+    model, kin, d = _paths(shared_data)
+    summary = opensim_trial.main([
+        "--model", str(model), "--kinematics", str(kin),
+        "--external-loads", str(d / "foot_floor_loads.xml"),
+        "--grf", str(d / "subject01_walk1_grf.mot"), "--out", str(tmp_path / "out"),
+        "--mode", "rigid", "--instants", "5", "--no-progress", "--equilibrium", "hip",
+        "--start", "1.7", "--end", "2.8",
+    ])  # fmt: skip
+    stance = summary["stance"]
+    assert list(stance["search_window_s"]) == [1.7, 2.8]
+    assert len(stance["stances_found_s"]) == 1
+    assert 1.8 < stance["start_s"] < 1.9 and 2.6 < stance["end_s"] < 2.7  # the second stance
+    assert f"stance {stance['start_s']:g}-{stance['end_s']:g} s" in capsys.readouterr().out
+    import json
+
+    saved = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert saved["stance"]["start_s"] == stance["start_s"]
+
+
+def test_stance_window_outside_the_kinematics(shared_data):
+    model, kin, d = _paths(shared_data)
+    with pytest.raises(ValueError, match=r"kinematics cover 0.5-4 s, outside .* 5-6 s"):
+        opensim_stance(model, kin, d / "foot_floor_loads.xml", start_s=5.0, end_s=6.0,
+                       grf_path=d / "subject01_walk1_grf.mot")  # fmt: skip
+    with pytest.raises(ValueError, match=r"start 2 s must be before end 1 s"):
+        opensim_stance(model, kin, d / "foot_floor_loads.xml", start_s=2.0, end_s=1.0,
+                       grf_path=d / "subject01_walk1_grf.mot")  # fmt: skip
+
+
+def test_capacity_bounds_of_the_tutorial(tutorial, shared_data):
+    """Activation between min_control (0.01) and 1 of the static-optimisation capacity; with
+    the passive force the bounds shift by it."""
+    problem, _ = tutorial
+    for ld in problem.trial.loads:
+        np.testing.assert_allclose(ld.f_min_n, 0.01 * ld.f_max_n, rtol=1e-12)
+        assert ld.f_passive_n is None
+        assert np.all(ld.f_max_n <= problem.model.f_max_n * 1.8 + 1e-9)  # Flen 1.8
+    model, _, d = _paths(shared_data)
+    _, stance, info = opensim_stance(
+        model, d / "subject01_walk1_Kinematics.sto", d / "foot_floor_loads.xml",
+        grf_path=d / "subject01_walk1_grf.mot", n_instants=5, passive_force=True,
+    )  # fmt: skip
+    assert info.passive_force
+    for ld in stance.loads:
+        active = ld.f_max_n - ld.f_passive_n
+        assert np.all(ld.f_passive_n >= 0) and np.any(ld.f_passive_n > 1.0)
+        np.testing.assert_allclose(ld.f_min_n, ld.f_passive_n + 0.01 * active, rtol=1e-12)
 
 
 def test_left_stance_is_mirrored_into_right_limb_frames(shared_data):
