@@ -2,7 +2,8 @@
 every result (a speed change): every CSV column, every JSON number and every pressure field.
 
 Timing fields (names containing ``time_ms``, ``time_s_total``, ``wall_time``, ``solve_time``,
-``runs_per_min`` or ``iterations``) are left out: they are what a speed change changes. A
+``runs_per_min`` or ``iterations``) are left out: they are what a speed change changes; so are
+the worker process and host that ran a study's run. A
 value differs when ``|a - b| > atol + rtol * max|column of a|``. Prints one line per file with
 the largest difference and exits with status 1 when anything differs or a file is missing::
 
@@ -20,11 +21,12 @@ from pathlib import Path
 import numpy as np
 
 SKIP = ("time_ms", "time_s_total", "wall_time", "solve_time", "runs_per_min", "iterations")
+RUN_BOOKKEEPING = ("meta.pid", "meta.host", "meta.nlps_built")
 SKIP_FILES = ("_plan.json", "plan.json")
 
 
 def _skipped(name: str) -> bool:
-    return any(s in name for s in SKIP)
+    return any(s in name for s in SKIP) or name in RUN_BOOKKEEPING
 
 
 def _numbers(rows: list[str]) -> np.ndarray | None:

@@ -121,6 +121,24 @@ class Layout:
     user_parameters: dict[str, slice]
 
 
+class _Solvers:
+    """The cold- and warm-start Ipopt solvers of one NLP, each created on first use (creating
+    one costs about as much as building the NLP's graph; a study warm-started from earlier runs
+    never needs the cold one). Shared by the copies :meth:`InstantNLP.with_cartilage` makes."""
+
+    def __init__(self, name: str, nlp: dict, options: SolverOptions):
+        self._name, self._nlp, self._options = name, nlp, options
+        self._made: dict[bool, ca.Function] = {}
+
+    def get(self, *, warm: bool) -> ca.Function:
+        if warm not in self._made:
+            label = f"{self._name}_{'warm' if warm else 'cold'}"
+            self._made[warm] = ca.nlpsol(
+                label, "ipopt", self._nlp, _ipopt_options(self._options, warm=warm)
+            )
+        return self._made[warm]
+
+
 @dataclass(frozen=True)
 class InstantNLP:
     """One instant's NLP, built once: solvers (cold and warm), layout and helper Functions."""
@@ -131,14 +149,23 @@ class InstantNLP:
     terms: tuple[Term, ...]
     options: SolverOptions
     layout: Layout
-    cold: ca.Function
-    warm: ca.Function
+    solvers: _Solvers
     lbg: np.ndarray
     ubg: np.ndarray
     term_values: ca.Function
     contact_solver: ContactOnlySolver | None
     body_weight_n: float
     aux_bounds: tuple[tuple[float, float, slice], ...] = ()
+
+    @property
+    def cold(self) -> ca.Function:
+        """Ipopt from a cold start (Ipopt's default barrier start)."""
+        return self.solvers.get(warm=False)
+
+    @property
+    def warm(self) -> ca.Function:
+        """Ipopt from a primal-dual warm start (:class:`SolverOptions`)."""
+        return self.solvers.get(warm=True)
 
     def bounds(self, *, thickness_m: float | None = None, f_max_n=None, f_min_n=None):
         """Simple bounds of the scaled decision vector (``f_max_n``, ``f_min_n``: this
@@ -395,8 +422,7 @@ def build_instant_nlp(
 
     x, p = ca.vertcat(*x_blocks), ca.vertcat(*p_blocks)
     nlp = {"x": x, "p": p, "f": objective, "g": ca.vertcat(*g)}
-    cold = ca.nlpsol(f"hip_{mode}_cold", "ipopt", nlp, _ipopt_options(options, warm=False))
-    warm = ca.nlpsol(f"hip_{mode}_warm", "ipopt", nlp, _ipopt_options(options, warm=True))
+    solvers = _Solvers(f"hip_{mode}", nlp, options)
     term_values = ca.Function("term_values", [x, p], [ca.vertcat(*values)])
 
     contact_solver = None
@@ -420,8 +446,7 @@ def build_instant_nlp(
         terms=terms,
         options=options,
         layout=layout,
-        cold=cold,
-        warm=warm,
+        solvers=solvers,
         lbg=np.concatenate(lbg),
         ubg=np.concatenate(ubg),
         term_values=term_values,

@@ -48,6 +48,7 @@ def solve(
     nlp: InstantNLP | None = None,
     progress: bool = True,
     force_bounds: Callable[[int, np.ndarray | None], tuple[np.ndarray, np.ndarray]] | None = None,
+    starts: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
 ) -> Results:
     """Solve every instant of ``problem`` and return labelled results.
 
@@ -63,12 +64,18 @@ def solve(
 
     Ctrl-C or SIGTERM during the loop raises :class:`hipocp.errors.Interrupted` (the instant
     being solved is abandoned; nothing is returned).
+
+    ``starts``, when given, maps instant indices to primal-dual points ``(x, lam_x, lam_g)`` of
+    an NLP of the same layout (e.g. the same instant of a study's previous run): instant ``k``
+    is warm-started from ``starts[k]`` when present, rather than from instant ``k - 1``, and
+    every solved instant's point is written back into it. A start changes the path of the
+    iterates, not the solution (to the solver's tolerance).
     """
     with interruptible():
-        return _solve(problem, nlp=nlp, progress=progress, force_bounds=force_bounds)
+        return _solve(problem, nlp=nlp, progress=progress, force_bounds=force_bounds, starts=starts)
 
 
-def _solve(problem, *, nlp, progress, force_bounds) -> Results:
+def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
     nlp = nlp or build_nlp(problem)
     muscles = problem.model.muscle_set
     if nlp.mode != problem.mode or nlp.model.muscle_names != muscles.muscle_names:
@@ -128,15 +135,11 @@ def _solve(problem, *, nlp, progress, force_bounds) -> Results:
             lbx, ubx = lbx.copy(), ubx.copy()
             lbx[lay.forces], ubx[lay.forces] = _checked_bounds(lower, upper, m, k, bw)
         pk = nlp.parameter_vector(loads, user={name: v[k] for name, v in user.items()})
-        if previous is not None and opts.warm_start:
-            solver, args = (
-                nlp.warm,
-                {
-                    "x0": previous[0],
-                    "lam_x0": previous[1],
-                    "lam_g0": previous[2],
-                },
-            )
+        start = starts.get(k) if starts is not None and opts.warm_start else None
+        if start is None and opts.warm_start:
+            start = previous
+        if start is not None:
+            solver, args = nlp.warm, {"x0": start[0], "lam_x0": start[1], "lam_g0": start[2]}
         else:
             solver, args = nlp.cold, {"x0": _initial_guess(nlp)}
         t0 = time.perf_counter()
@@ -236,6 +239,8 @@ def _solve(problem, *, nlp, progress, force_bounds) -> Results:
             if stats["success"]
             else None
         )
+        if starts is not None and previous is not None:
+            starts[k] = previous
         previous_forces = f_k.copy() if stats["success"] else None
 
     hcf_femur = np.einsum("kji,kj->ki", femur_rot, hcf)  # R^T f, per instant

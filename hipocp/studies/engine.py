@@ -74,6 +74,7 @@ def structural_signature(problem: Problem) -> str:
 class _WorkerState(threading.local):
     def __init__(self):
         self.nlps: OrderedDict[str, InstantNLP] = OrderedDict()
+        self.starts: OrderedDict[str, dict] = OrderedDict()
         self.builds = 0
 
 
@@ -107,13 +108,49 @@ def nlp_builds() -> int:
     return _STATE.builds
 
 
-def solve_cached(problem: Problem) -> Results:
-    """:func:`hipocp.solve.solve` with the worker's cached NLP (no progress bar)."""
+def start_signature(problem: Problem) -> str:
+    """Hash of what makes two problems' solutions good starts for each other, instant by
+    instant: the NLP's layout (model, mode, objective terms, options) and the stance (trial,
+    number of instants, objective parameter values); not the cartilage."""
+    import cloudpickle
+
+    blob = cloudpickle.dumps(
+        (
+            problem.model,
+            problem.mode,
+            problem.terms,
+            problem.options,
+            problem.trial,
+            problem.n_instants,
+            problem.parameter_values,
+        ),
+        protocol=5,
+    )
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def solve_cached(problem: Problem, *, reuse_starts: bool = False) -> Results:
+    """:func:`hipocp.solve.solve` with the worker's cached NLP (no progress bar).
+
+    With ``reuse_starts``, every instant is warm-started from the same instant of the last run
+    this worker thread solved with the same :func:`start_signature` (runs that differ only in
+    their cartilage, as the samples of a Monte Carlo study): a few Ipopt iterations per instant
+    instead of a cold start's tens at widely spaced instants. The solution is the same to the
+    solver's tolerance; which earlier run a start comes from depends on how the tasks were
+    spread over the workers.
+    """
     from hipocp.solve import solve
 
     with _SOLVE_LOCK:
         nlp, _ = cached_nlp(problem)
-        return solve(problem, nlp=nlp, progress=False)
+        starts = None
+        if reuse_starts:
+            sig = start_signature(problem)
+            starts = _STATE.starts.setdefault(sig, {})
+            _STATE.starts.move_to_end(sig)
+            while len(_STATE.starts) > _CACHE_SIZE:
+                _STATE.starts.popitem(last=False)
+        return solve(problem, nlp=nlp, progress=False, starts=starts)
 
 
 def _execute(fn: Callable, key: str, shared: dict, kwargs: dict):

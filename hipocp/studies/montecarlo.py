@@ -7,7 +7,9 @@ anteversion and coverage, with the base cartilage's Poisson's ratio, law, cleara
 smoothing, and the sample's thickness and modulus. As in the sensitivity study, the thickness
 enters the foundation law and the translation bound; the surface is generated on the sphere of
 radius head radius + the base thickness, so that samples differing only in material share one
-NLP.
+NLP. On a worker, each sample's instants are warm-started from the same instants of the sample
+solved before it (:func:`~hipocp.studies.engine.solve_cached` with ``reuse_starts``): samples
+differ only in their cartilage, so a few Ipopt iterations per instant suffice.
 
 The study folder holds ``plan.json`` (distributions, seed, problem), ``samples/`` with one JSON
 file per finished sample (written atomically as it arrives; a folder of another plan is refused;
@@ -86,7 +88,7 @@ def sample_cartilage(base, sample: dict, *, n_faces: int = 2400):
 def _run_sample(problem: Problem, sample: dict, n_faces: int) -> dict:
     """One sample (on a worker): coupled solve, scalar outputs."""
     cart = sample_cartilage(problem.cartilage, sample, n_faces=n_faces)
-    res = solve_cached(problem.with_cartilage(cart).with_mode("coupled"))
+    res = solve_cached(problem.with_cartilage(cart).with_mode("coupled"), reuse_starts=True)
     s = res.summary()
     return dict(sample) | {
         "n_faces": cart.n_faces,
