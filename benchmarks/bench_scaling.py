@@ -9,10 +9,10 @@ each size is varied alone:
   ``round(n_part * target / 97)`` elements (at least one), taken evenly from its own elements
   (fewer) or repeated (more), so that the mechanics stay those of the default.
 
-For each: NLP build (s), coupled solve (s, Ipopt time summed over instants), preparation of the
-per-instant loads and the rest of the Python loop (s), Ipopt iterations, and the growth
-exponent against the smallest size, ``log(cost / cost_0) / log(size / size_0)`` (1 = linear,
-below 1 = better than linear). Run::
+For each: CPU seconds of the NLP build and of the coupled solve (CPU time of this process: the
+machine may be shared; the wall time of the solve is printed too), Ipopt iterations, and the
+growth exponent of the solve's CPU time against the smallest size,
+``log(cost / cost_0) / log(size / size_0)`` (1 = linear, below 1 = better than linear). Run::
 
     python benchmarks/bench_scaling.py [--instants 14 101 401] [--faces 500 2400 8000 32000]
         [--muscles 40 97 200] [--repeats 1]
@@ -53,19 +53,21 @@ def resampled_elements(problem: Problem, target: int) -> Problem:
 
 
 def measure(problem: Problem, repeats: int) -> dict:
+    """CPU seconds (this process) of the NLP build (graph and both Ipopt solvers) and of the
+    solve, wall seconds of the solve, Ipopt iterations; medians over ``repeats``."""
     rows = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        c0 = time.process_time()
         nlp = build_nlp(problem)
-        t1 = time.perf_counter()
+        nlp.cold, nlp.warm  # noqa: B018 - the solvers are created on first use
+        c1, t1 = time.process_time(), time.perf_counter()
         res = solve(problem, nlp=nlp, progress=False)
-        t2 = time.perf_counter()
-        ipopt = sum(r.solve_time_s for r in res.records)
+        c2, t2 = time.process_time(), time.perf_counter()
         rows.append(
             {
-                "build_s": t1 - t0,
-                "solve_s": ipopt,
-                "loop_s": (t2 - t1) - ipopt,
+                "build_cpu_s": c1 - c0,
+                "solve_cpu_s": c2 - c1,
+                "solve_wall_s": t2 - t1,
                 "iterations": sum(r.iterations for r in res.records),
                 "solved": int(res.solved.sum()),
                 "n": res.n_instants,
@@ -83,8 +85,8 @@ def growth(cost: float, cost0: float, size: float, size0: float) -> float:
 def table(label: str, sizes: list[int], problems: list[Problem], repeats: int) -> list[dict]:
     print(f"\n{label}")
     head = (
-        f"{'size':>6} {'build s':>8} {'solve s':>8} {'loop s':>7} {'iters':>6} "
-        f"{'solved':>7} {'ms/inst':>8} {'growth build':>12} {'growth solve':>12}"
+        f"{'size':>6} {'build CPU s':>11} {'solve CPU s':>11} {'solve wall s':>12} "
+        f"{'iters':>6} {'solved':>8} {'CPU ms/inst':>11} {'growth':>6}"
     )
     print(head)
     print("-" * len(head))
@@ -93,11 +95,10 @@ def table(label: str, sizes: list[int], problems: list[Problem], repeats: int) -
         r = measure(problem, repeats) | {"size": size}
         first = first or r
         print(
-            f"{size:6d} {r['build_s']:8.3f} {r['solve_s']:8.3f} {r['loop_s']:7.3f} "
-            f"{int(r['iterations']):6d} {int(r['solved']):4d}/{int(r['n']):<3d}"
-            f"{1e3 * r['solve_s'] / r['n']:8.2f} "
-            f"{growth(r['build_s'], first['build_s'], size, first['size']):12.2f} "
-            f"{growth(r['solve_s'], first['solve_s'], size, first['size']):12.2f}"
+            f"{size:6d} {r['build_cpu_s']:11.3f} {r['solve_cpu_s']:11.3f} "
+            f"{r['solve_wall_s']:12.3f} {int(r['iterations']):6d} "
+            f"{int(r['solved']):4d}/{int(r['n']):<3d} {1e3 * r['solve_cpu_s'] / r['n']:11.2f} "
+            f"{growth(r['solve_cpu_s'], first['solve_cpu_s'], size, first['size']):6.2f}"
         )
         out.append(r)
     return out
