@@ -55,6 +55,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--delay", type=float, default=0.0, help="electromechanical delay (s) (0)")
     ap.add_argument("--lowpass", type=float, default=20.0, help="EMG envelope cut-off (Hz) (20)")
     cli.add_progress(ap)
+    cli.add_no_figures(ap)
     cli.add_debug(ap)
     return ap.parse_args(argv)
 
@@ -71,6 +72,7 @@ def main(argv=None) -> dict:
             mode=args.mode,
             reference=args.reference,
             progress=progress,
+            figures=not args.no_figures,
         )
     elif args.data_dir is None:
         raise SystemExit("give --data-dir (the EMG walking trial) or --default-trial")
@@ -88,6 +90,7 @@ def main(argv=None) -> dict:
             delay_s=args.delay,
             lowpass_hz=args.lowpass,
             progress=progress,
+            figures=not args.no_figures,
         )
     print("\n".join(summary_lines(summary)))
     print(f"results in {out} (summary.json)")

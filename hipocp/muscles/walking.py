@@ -175,6 +175,7 @@ def hill_vs_ideal(
     mode: str = "rigid",
     reference: str = "walking",
     progress: bool = True,
+    figures: bool = True,
 ) -> dict:
     """Ideal against Hill-type muscles on the default stance; writes to ``out``.
 
@@ -188,6 +189,7 @@ def hill_vs_ideal(
     reference : pose at which the generic model's optimal fibre lengths are set: ``"walking"``
         (15° hip and knee flexion) or ``"neutral"`` (standing).
     progress : show a progress bar per solve.
+    figures : draw the figures (false: tables and summary only).
     """
     from hipocp.plots import plot_hcf, save
 
@@ -246,7 +248,8 @@ def hill_vs_ideal(
         "Hill-type, rigid tendon": runs["hill_rigid"],
         "Hill-type, rigid tendon, activation dynamics": runs["hill_rigid_dynamics"],
     }
-    save(plot_hcf(list(shown.values()), labels=list(shown)), out / "hcf.png")
+    if figures:
+        save(plot_hcf(list(shown.values()), labels=list(shown)), out / "hcf.png")
     write_summary(summary, out / "summary.json")
     return summary
 
@@ -267,6 +270,7 @@ def emg_walking(
     delay_s: float = 0.0,
     lowpass_hz: float = 20.0,
     progress: bool = True,
+    figures: bool = True,
 ) -> dict:
     """Ideal, Hill-type and EMG-tracking solves of the right stance of an EMG walking trial.
 
@@ -283,6 +287,7 @@ def emg_walking(
     delay_s : electromechanical delay of the EMG (s).
     lowpass_hz : cut-off of the EMG envelope (Hz).
     progress : show a progress bar per solve.
+    figures : draw the figures (false: tables and summary only).
     """
     from hipocp.generic.cartilage import generic_cartilage
     from hipocp.opensim.kinematics import read_osim
@@ -422,7 +427,8 @@ def emg_walking(
         segments.append("none" if not crosses else "femur" if body.startswith("femur") else body)
     write_stance_geometry(stance_geometry(stance, names, segments), out)
     tracked = {run_label(k): act[k] for k in hill_runs}
-    save(plot_emg_tracking(stance.stance_pct, cmap, tracked, emg_a), out / "emg_tracking.png")
+    if figures:
+        save(plot_emg_tracking(stance.stance_pct, cmap, tracked, emg_a), out / "emg_tracking.png")
     write_summary(summary, out / "summary.json")
     return summary
 
