@@ -1,11 +1,12 @@
 """Agreement with OpenSim on its own tutorial (gait2392 subject01 walk 1, right stance).
 
 Runs hipocp in rigid mode with OpenSim's setup as closely as hipocp allows (the tutorial's
-kinematics file, unfiltered as in its setup; sum of squared activations; muscle force-length
-and pennation; whole-leg moment equilibrium; the leg's inertia) and compares the right hip
+kinematics file, unfiltered as in its setup; sum of squared activations; muscle capacity as
+its static optimisation uses it: force-length-velocity, pennation, activation from
+min_control; whole-leg moment equilibrium; the leg's inertia) and compares the right hip
 reaction on the femur, in the femur frame, with OpenSim's JointReaction output. Then the
-hip-only and quasi-static variants, and the coupled mode with coupled-versus-uncoupled
-differences::
+hip-only, quasi-static and passive-force variants, and the coupled mode with
+coupled-versus-uncoupled differences::
 
     python problems/opensim_tutorial.py [--data-dir ../shared/data] [--out DIR]
 """
@@ -34,8 +35,12 @@ ROOT = Path(__file__).resolve().parents[1]
 TRIAL = "opensim-gait2392"
 
 
-def tutorial_problem(data_dir: Path, *, n_instants=81, equilibrium="leg", inertia=True):
-    """The tutorial's stance as a rigid hipocp problem."""
+def tutorial_problem(
+    data_dir: Path, *, n_instants=81, equilibrium="leg", inertia=True, passive_force=False
+):
+    """The tutorial's stance as a rigid hipocp problem (muscle capacity as OpenSim's static
+    optimisation uses it; ``passive_force`` adds the passive fibre force, which OpenSim's
+    leaves out)."""
     d = Path(data_dir) / TRIAL
     muscles, stance, info = opensim_stance(
         d / "subject01_simbody_adjusted.osim",
@@ -46,6 +51,7 @@ def tutorial_problem(data_dir: Path, *, n_instants=81, equilibrium="leg", inerti
         kinematics_cutoff_hz=None,  # the setup's lowpass_cutoff_frequency_for_coordinates = -1
         equilibrium=equilibrium,
         inertia=inertia,
+        passive_force=passive_force,
     )
     problem = Problem(
         model=muscles,
@@ -77,6 +83,7 @@ def main(argv=None) -> dict:
         "rigid, whole leg, inertia": {"equilibrium": "leg", "inertia": True},
         "rigid, hip only, inertia": {"equilibrium": "hip", "inertia": True},
         "rigid, whole leg, quasi-static": {"equilibrium": "leg", "inertia": False},
+        "rigid, whole leg, inertia, passive force": {"passive_force": True},
     }.items():
         problem, info = tutorial_problem(args.data_dir, n_instants=args.instants, **kw)
         res = solve(problem, progress=False)
