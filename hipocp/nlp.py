@@ -13,7 +13,9 @@ leg (femur, shank and foot at the measured pose), DESIGN section 4:
         + (g_{leg} - c) \times W_{leg} + M_c(u) + r = 0
 
 with :math:`c = c_0 + u` the head centre and :math:`e_j` the unit vector from the leg point
-:math:`s_j + u` to the pelvis point :math:`P_j` of muscle element :math:`j`.
+:math:`s_j + u` to the pelvis point :math:`P_j` of muscle element :math:`j`. :math:`F_c` and
+:math:`M_c` (the contact moment about the head centre, zero for a spherical head) are those of
+:func:`hipocp.contact.foundation.contact_state`.
 """
 
 from __future__ import annotations
@@ -229,15 +231,16 @@ class InstantNLP:
     def with_cartilage(self, cartilage: Cartilage) -> InstantNLP:
         """The same NLP for a cartilage that differs only in its material.
 
-        Thickness and modulus are parameters of the NLP (and Poisson's ratio only enters
-        through the aggregate modulus), so a variant that keeps the surface, head centre, law,
-        clearance and smoothing is solved exactly as by a freshly built NLP.
+        The mean thickness (every local thickness scaled with it) and the modulus are
+        parameters of the NLP (and Poisson's ratio only enters through the aggregate modulus),
+        so a variant that keeps the surfaces, gaps, relative thicknesses, law and smoothing is
+        solved exactly as by a freshly built NLP.
 
         Raises
         ------
         ValueError
-            If anything but ``thickness_m``, ``modulus_pa``, ``poisson``, ``head_radius_m``
-            (reporting only) or ``name`` differs.
+            If anything but ``thickness_m`` (with the local thicknesses in proportion),
+            ``modulus_pa``, ``poisson``, ``head_radius_m`` or ``name`` differs.
         """
         ours = self.cartilage
         if ours is None or cartilage is None:
@@ -253,6 +256,14 @@ class InstantNLP:
             and np.array_equal(mesh_a.faces, mesh_b.faces)
         ):
             differ.append("mesh")
+        if "mesh" not in differ:
+            for key in ("face_x_m", "face_gap_m", "face_centres_m", "face_kappa"):
+                if not np.array_equal(getattr(ours, key), getattr(cartilage, key)):
+                    differ.append(key)
+            rel_a = ours.face_h_m / ours.thickness_m
+            rel_b = cartilage.face_h_m / cartilage.thickness_m
+            if not np.allclose(rel_a, rel_b, rtol=1e-12, atol=0):
+                differ.append("relative face thickness")
         if differ:
             raise ValueError(
                 f"cartilage {cartilage.name!r} differs from the NLP's in {differ}, which are "

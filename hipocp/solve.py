@@ -10,7 +10,7 @@ from collections.abc import Callable
 import numpy as np
 from tqdm import tqdm
 
-from hipocp.contact.foundation import contact_state
+from hipocp.contact.foundation import contact_state, penetration
 from hipocp.equilibrium import equilibrium_residuals
 from hipocp.errors import check_interrupt, interruptible
 from hipocp.nlp import InstantNLP, build_instant_nlp, translation_bounds_mm
@@ -215,6 +215,13 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
         if cart is not None:
             p_exact, f_exact, _ = contact_state(cart, u, smooth=False)
             pressures[k], exact_force[k] = p_exact, f_exact
+            depth = penetration(cart, u)[0] / cart.face_h_m
+            if depth.max() >= 1.0:
+                i = int(np.argmax(depth))
+                reasons.append(
+                    f"face {i} penetrates {depth[i]:.2f} of its local thickness (beyond the "
+                    "cartilage: outside the foundation law)"
+                )
 
         solved = not reasons
         terms = np.asarray(nlp.term_values(sol["x"], pk)).ravel()
@@ -296,7 +303,7 @@ def _contact_summary(cart, pressures: np.ndarray) -> dict:
     """Peak and mean pressure over loaded faces, contact area (faces with d > 0), and the
     pressure-weighted centre of the loaded faces, per instant."""
     area = cart.mesh.areas_m2
-    centroids = cart.mesh.centroids_m
+    centroids = cart.face_x_m
     loaded = pressures > 0
     contact_area = loaded @ area
     load = pressures @ area

@@ -358,7 +358,7 @@ def test_cartilage_from_synthetic_layers(tmp_path, cup_layer):
     imp = load_cartilage(path, frame="pelvis", hip_joint_centre_m=hjc)
     cart = imp.cartilage
     assert imp.thickness_source == "default" and cart.thickness_m == 0.004
-    assert cart.clearance_m == 0.5e-3 and cart.poisson == 0.49 and cart.law == "linear"
+    assert cart.clearance_m == 0.0 and cart.poisson == 0.49 and cart.law == "linear"
     assert cart.modulus_pa == 12e6
     assert cart.name == "ac.stl"
     np.testing.assert_allclose(cart.head_centre_m, hjc)
@@ -413,9 +413,17 @@ def test_thickness_measured_with_the_femoral_layer(tmp_path, cup_layer):
     assert t["femoral"] == pytest.approx(1.6e-3, rel=0.02)
     assert t["gap"] == pytest.approx(0.2e-3, abs=0.08e-3)
     assert t["fc_articular_to_ac_bone"] == pytest.approx(t["acetabular"] + t["gap"])
-    assert imp.thickness_m == pytest.approx(t["acetabular"] + t["femoral"])
+    # the contact's local thicknesses are measured along each face's normal, not radially
+    assert imp.thickness_m == pytest.approx(t["acetabular"] + t["femoral"], rel=1e-3)
     assert imp.cartilage.thickness_m == imp.thickness_m
+    np.testing.assert_allclose(imp.cartilage.face_h_m, 3.1e-3, rtol=0.03)
     assert t["combined_coverage"] == 1.0
+    # the two-surface contact keeps the measured gap per face (no clearance added)
+    cart = imp.cartilage
+    assert cart.clearance_m == 0.0 and imp.pair_summary["clearance_added_mm"] == 0.0
+    np.testing.assert_allclose(cart.face_gap_m, 0.2e-3, atol=0.08e-3)
+    assert imp.pair_summary["n_faces"] == cart.n_faces == len(imp.split.articular_faces)
+    assert imp.pair_summary["n_faces_no_femoral_partner"] == 0
     # a head file of another hip is refused
     far = write_stl(tmp_path / "far.stl", head_pts + [30.0, 0, 0], head_faces)
     with pytest.raises(ValueError, match=r"far\.stl.*same hip"):
@@ -470,7 +478,14 @@ def test_m1_articular_face(m1_paths, m1):
     assert 0.35 < n_art / m1.n_faces_total < 0.65
     dropped = len(split.opposite_faces) + len(split.rim_faces) + len(split.stray_faces)
     assert n_art + dropped == m1.n_faces_total
-    assert m1.n_faces_articular == n_art
+    # the contact keeps the articular faces that find the femoral surface opposite them
+    ps = m1.pair_summary
+    assert (
+        m1.n_faces_articular
+        == ps["n_faces"]
+        == n_art - ps["n_faces_no_femoral_partner"] - ps["n_faces_tilted"]
+    )
+    assert ps["n_faces"] > 0.95 * n_art
     assert split.holes == 0 and len(split.boundary_loop_lengths_m) in (1, 2)
     assert not split.flipped
     surface = split.surface
@@ -497,7 +512,10 @@ def test_m1_registered_to_the_hip_joint_centre(m1_paths, m1):
     assert 0.026 < np.median(radius) < 0.031
     # the cup opens inferiorly, laterally and (anteversion) anteriorly for a right hip
     axis = m1.opening_axis_pelvis
-    np.testing.assert_allclose(axis, opening_axis(cart.mesh, (0, 0, 0)))
+    # measured on the whole articular face (the contact leaves out faces without a partner)
+    face = m1.split.surface
+    whole = SurfaceMesh(points_m=(face.points_m - m1.head_fit[0]) @ m1.rotation.T, faces=face.faces)
+    np.testing.assert_allclose(axis, opening_axis(whole, (0, 0, 0)), atol=1e-12)
     assert axis[1] < -0.5 and axis[2] > 0.1 and axis[0] > 0
     np.testing.assert_allclose(m1.rotation, LPS_TO_PELVIS)
     # measured thickness: two layers of about 1-1.5 mm each

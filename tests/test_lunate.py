@@ -192,21 +192,26 @@ def test_generic_cartilage():
     assert cart.n_faces >= 2000
     assert cart.modulus_pa == 12.0e6
     assert cart.poisson == 0.49
-    assert cart.clearance_m == 0.5e-3
+    assert cart.clearance_m == 0.0  # congruent unless a clearance is asked for
     assert cart.aggregate_modulus_pa == pytest.approx(205.4e6, rel=1e-3)
     assert cart.law == "linear"
     assert cart.head_centre_m == (0.0, 0.0, 0.0)
-    np.testing.assert_allclose(np.linalg.norm(cart.mesh.points_m, axis=1), R, rtol=1e-12)
-    thin = generic_cartilage(thickness_m=0.003, modulus_pa=8e6, law="log", n_faces=1000)
+    # springs on the articular surface (the head sphere for a congruent pair), not the bone side
+    np.testing.assert_allclose(np.linalg.norm(cart.mesh.points_m, axis=1), 0.025, rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(cart.face_x_m, axis=1), 0.025, rtol=1e-12)
+    thin = generic_cartilage(
+        thickness_m=0.003, modulus_pa=8e6, law="log", n_faces=1000, clearance_m=0.5e-3
+    )
     assert thin.thickness_m == 0.003 and thin.modulus_pa == 8e6 and thin.law == "log"
     assert abs(thin.n_faces / 1000 - 1) < 0.1
-    np.testing.assert_allclose(np.linalg.norm(thin.mesh.points_m, axis=1), 0.028, rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(thin.mesh.points_m, axis=1), 0.0255, rtol=1e-12)
+    np.testing.assert_allclose(thin.face_gap_m, 0.5e-3, rtol=1e-12)
 
 
 def test_contact_under_superior_load_is_on_the_dome():
     from hipocp.contact.foundation import contact_state
 
-    cart = generic_cartilage()
+    cart = generic_cartilage(clearance_m=0.5e-3)
     # the head pushed superiorly and a little medially into the dome, past the clearance
     u = np.array([0.0, 5e-5, -1e-5]) * (1 + cart.clearance_m / 5e-5)
     p, force, moment = contact_state(cart, u, smooth=False)

@@ -1,19 +1,42 @@
-r"""Acetabular cartilage as an elastic foundation (discrete element analysis).
+r"""Cartilage contact as an elastic foundation (discrete element analysis) between two surfaces.
 
-Each face :math:`i` of the acetabular surface, with centroid :math:`x_i`, area :math:`A_i` and
-combined cartilage thickness :math:`h`, is a spring between the acetabulum and a rigid spherical
-femoral head centred at :math:`c(u) = c_0 + u`. With a congruent reference (the head touches
-every face at :math:`u = 0` without load) the penetration is
+Each face :math:`i` of the acetabular articular surface has a point :math:`x_i` (its centroid, or
+the point of the analytic surface), an area :math:`A_i`, a unit normal :math:`n_i` towards the
+femoral head and a local combined thickness :math:`h_i` (acetabular plus femoral layer along
+:math:`n_i`). The ray from :math:`x_i` along :math:`n_i` meets the femoral articular surface at
+:math:`y_i = x_i + g_i n_i`: :math:`g_i` is the gap at zero head translation (negative where the
+two surfaces overlap), so the incongruity of the pair is kept face by face. Near :math:`y_i` the
+femoral surface is taken as a sphere of the head radius :math:`R` whose centre
+:math:`c_i = y_i - R m_i` follows the femoral surface normal :math:`m_i` there (for a spherical
+head, :math:`c_i` is the head centre :math:`c_0` for every face). After a head translation
+:math:`u` (the head centre at :math:`c(u) = c_0 + u`) the penetration is
 
-.. math:: d_i(u) = |x_i - c_0| - |x_i - c(u)| - g,
+.. math:: d_i(u) = -g_i + \kappa_i \left(|x_i - c_i| - |x_i - c_i - u|\right),
+          \qquad \kappa_i = 1 / (-m_i \cdot n_i),
 
-with an optional radial clearance :math:`g`, and the pressure follows a law of its positive part:
+exact for a spherical head (and for a concentric spherical pair :math:`d_i = r - |x_i - c(u)|`),
+and to first order, :math:`d_i \approx -g_i + \kappa_i m_i \cdot u`, the change of the gap along
+the ray for a femoral surface that is locally planar with normal :math:`m_i`. It is smooth in
+:math:`u` (the distances are about :math:`R`, never zero). The pressure follows a law of its
+positive part:
 
-* linear: :math:`p = K d / h`, :math:`K = E (1-\nu) / ((1+\nu)(1-2\nu))`;
-* nonlinear: :math:`p = -K \ln(1 - d/h)` (Blankevoort et al. 1991; Bei & Fregly 2004).
+* linear: :math:`p = K d / h_i`, :math:`K = E (1-\nu) / ((1+\nu)(1-2\nu))`;
+* nonlinear: :math:`p = -K \ln(1 - d/h_i)` (Blankevoort et al. 1991; Bei & Fregly 2004),
+  continued past 95 % of the thickness by its second-order Taylor polynomial so that it stays
+  finite (and twice differentiable) wherever an iterate goes; a solution there is flagged.
 
-The pressure acts on the head along the sphere normal, :math:`(c - x_i)/|c - x_i|`, so it passes
-through the head centre (no contact moment about it for a spherical head).
+The face force on the head is minus the gradient of the foundation's energy,
+:math:`f_i = -p_i A_i \partial d_i / \partial u`: along the femoral normal, through
+:math:`c_i + u`. The contact moment about the head centre is therefore
+:math:`M = \sum_i (c_i - c_0) \times f_i`: zero for a spherical head, whatever the cup's shape
+(a frictionless contact on a sphere passes through its centre), and non-zero for a
+non-spherical or eccentric head. Head rotations are not unknowns: the hip angles of each
+instant are measured, and the contact moment enters the moment equilibrium, which the muscles
+balance.
+
+A single surface (no femoral surface) is the congruent special case: :math:`g_i` is the uniform
+clearance, :math:`c_i = c_0`, :math:`\kappa_i = 1`. Two-surface cartilages are built by
+:mod:`hipocp.contact.pair`.
 """
 
 from __future__ import annotations
@@ -105,20 +128,44 @@ def validate_against_head(mesh: SurfaceMesh, head_centre_m, *, source: str = "me
         )
 
 
+#: Beyond this fraction of the local thickness the log law is continued by its Taylor polynomial.
+LOG_LAW_LIMIT = 0.95
+
+
+def _per_face(value, n: int, key: str, *, columns: int | None = None) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    shape = (n,) if columns is None else (n, columns)
+    if arr.shape != shape or not np.all(np.isfinite(arr)):
+        raise ValueError(
+            f"cartilage {key} must be a finite array of shape {shape}, got {arr.shape}"
+        )
+    return arr
+
+
 @dataclass(frozen=True)
 class Cartilage:
-    """Acetabular cartilage surface, femoral head and elastic-foundation law.
+    """The acetabular articular surface, the femoral head and the elastic-foundation law.
 
     Parameters
     ----------
-    mesh : acetabular surface, pelvis frame, normals facing the head.
+    mesh : acetabular articular surface, pelvis frame, normals facing the head.
     head_centre_m : head centre at zero translation (the hip joint centre), pelvis frame.
-    head_radius_m : femoral head radius (for reporting and mesh checks).
-    thickness_m : combined (acetabular + femoral) cartilage thickness h.
-    modulus_pa, poisson : Young's modulus E and Poisson's ratio of the cartilage.
+    head_radius_m : femoral head radius (the local radius of the femoral surface).
+    thickness_m : combined (acetabular + femoral) thickness: the area-weighted mean of
+        ``face_thickness_m`` when that is given, otherwise the uniform thickness of every face.
+    modulus_pa, poisson : Young's modulus E and Poisson's ratio of the cartilage (0.49 here and
+        in :func:`hipocp.generic.cartilage.generic_cartilage`).
     law : ``"linear"`` or ``"log"``.
-    clearance_m : radial clearance g at zero translation (0 for a congruent reference).
+    clearance_m : uniform clearance added to every face's gap (>= 0; 0 keeps the surfaces as
+        they are).
     smoothing_m : width of the smooth positive part inside the NLP.
+    face_points_m : (F, 3) points :math:`x_i`; default the face centroids.
+    gap_m : (F,) gaps :math:`g_i` at zero translation along the face normals, measured between
+        the two surfaces; default 0 (congruent).
+    face_thickness_m : (F,) local thicknesses :math:`h_i`; default ``thickness_m`` everywhere.
+    curvature_centres_m : (F, 3) centres :math:`c_i` of the femoral surface's local sphere;
+        default the head centre (a spherical head: no contact moment).
+    normal_factor : (F,) :math:`\\kappa_i`; default 1.
     """
 
     mesh: SurfaceMesh
@@ -126,11 +173,16 @@ class Cartilage:
     head_radius_m: float = 0.025
     thickness_m: float = 0.004
     modulus_pa: float = 12.0e6
-    poisson: float = 0.45
+    poisson: float = 0.49
     law: str = "linear"
     clearance_m: float = 0.0
-    smoothing_m: float = 1.0e-7
+    smoothing_m: float = 2.0e-8
     name: str = "cartilage"
+    face_points_m: np.ndarray | None = None
+    gap_m: np.ndarray | None = None
+    face_thickness_m: np.ndarray | None = None
+    curvature_centres_m: np.ndarray | None = None
+    normal_factor: np.ndarray | None = None
 
     def __post_init__(self):
         if self.law not in LAWS:
@@ -141,7 +193,77 @@ class Cartilage:
                 raise ValueError(f"cartilage {key} must be positive, got {value!r}")
         if not 0 <= self.poisson < 0.5:
             raise ValueError(f"cartilage poisson must be in [0, 0.5), got {self.poisson!r}")
+        if not (np.isfinite(self.clearance_m) and self.clearance_m >= 0):
+            raise ValueError(
+                f"{self.name}: clearance_m must be >= 0, got {self.clearance_m!r} (a negative "
+                "clearance would press the surfaces into each other at zero translation)"
+            )
         validate_against_head(self.mesh, self.head_centre_m, source=self.name)
+        n = len(self.mesh.faces)
+        for key, columns in (
+            ("face_points_m", 3),
+            ("gap_m", None),
+            ("face_thickness_m", None),
+            ("curvature_centres_m", 3),
+            ("normal_factor", None),
+        ):
+            value = getattr(self, key)
+            if value is not None:
+                object.__setattr__(self, key, _per_face(value, n, key, columns=columns))
+        if self.face_thickness_m is not None and not np.all(self.face_thickness_m > 0):
+            i = int(np.argmin(self.face_thickness_m))
+            raise ValueError(
+                f"{self.name}: face {i} has local thickness {self.face_thickness_m[i]!r} m; "
+                "every face needs a positive thickness"
+            )
+        if self.normal_factor is not None and not np.all(self.normal_factor >= 1.0 - 1e-9):
+            raise ValueError(f"{self.name}: normal_factor must be >= 1 (1 / cos of the tilt)")
+        overlap = -self.face_gap_m / self.face_h_m
+        if np.any(overlap >= 1.0):
+            i = int(np.argmax(overlap))
+            raise ValueError(
+                f"{self.name}: at zero translation face {i} already penetrates "
+                f"{-self.face_gap_m[i] * 1e3:.3g} mm, beyond its local thickness "
+                f"{self.face_h_m[i] * 1e3:.3g} mm: the two surfaces overlap more than the "
+                "cartilage is thick (wrong registration, or layers of different hips?)"
+            )
+
+    # ------------------------------------------------------------------ per-face geometry
+
+    @cached_property
+    def face_x_m(self) -> np.ndarray:
+        """Points :math:`x_i` (F, 3)."""
+        return self.mesh.centroids_m if self.face_points_m is None else self.face_points_m
+
+    @cached_property
+    def face_gap_m(self) -> np.ndarray:
+        """Gap at zero translation per face, the uniform clearance included (F,)."""
+        base = np.zeros(len(self.mesh.faces)) if self.gap_m is None else self.gap_m
+        return base + self.clearance_m
+
+    @cached_property
+    def face_h_m(self) -> np.ndarray:
+        """Local combined thickness per face (F,)."""
+        if self.face_thickness_m is None:
+            return np.full(len(self.mesh.faces), self.thickness_m)
+        return self.face_thickness_m
+
+    @cached_property
+    def face_centres_m(self) -> np.ndarray:
+        """Centres :math:`c_i` of the femoral surface's local spheres (F, 3)."""
+        if self.curvature_centres_m is None:
+            return np.broadcast_to(np.asarray(self.head_centre_m, dtype=float), self.face_x_m.shape)
+        return self.curvature_centres_m
+
+    @cached_property
+    def face_kappa(self) -> np.ndarray:
+        return np.ones(len(self.mesh.faces)) if self.normal_factor is None else self.normal_factor
+
+    @cached_property
+    def spherical(self) -> bool:
+        """Whether every face's local centre is the head centre (no contact moment)."""
+        offset = self.face_centres_m - np.asarray(self.head_centre_m, dtype=float)
+        return bool(np.all(np.abs(offset) < 1e-12))
 
     @property
     def aggregate_modulus_pa(self) -> float:
@@ -152,65 +274,92 @@ class Cartilage:
     @property
     def dome_direction(self) -> np.ndarray:
         """Unit vector from the head centre towards the area-weighted centre of the surface."""
-        rel = self.mesh.centroids_m - np.asarray(self.head_centre_m, dtype=float)
-        rel /= np.linalg.norm(rel, axis=1, keepdims=True)
+        rel = self.face_x_m - np.asarray(self.head_centre_m, dtype=float)
+        rel = rel / np.linalg.norm(rel, axis=1, keepdims=True)
         v = (self.mesh.areas_m2[:, None] * rel).sum(axis=0)
         return v / np.linalg.norm(v)
 
     def translation_guess(self, force_on_head_n=None) -> np.ndarray:
         """A start for the head translation (m) that brings some faces into contact: past the
-        clearance by a tenth of the thickness, against ``force_on_head_n`` when given,
+        smallest gap by a tenth of the thickness, against ``force_on_head_n`` when given,
         towards the dome otherwise."""
         if force_on_head_n is not None and np.linalg.norm(force_on_head_n) > 0:
             direction = -np.asarray(force_on_head_n) / np.linalg.norm(force_on_head_n)
         else:
             direction = self.dome_direction
-        return (self.clearance_m + 0.1 * self.thickness_m) * direction
+        return (max(float(self.face_gap_m.min()), 0.0) + 0.1 * self.thickness_m) * direction
 
     @property
     def n_faces(self) -> int:
         return len(self.mesh.faces)
 
     def with_thickness(self, thickness_m: float) -> Cartilage:
-        return replace(self, thickness_m=thickness_m)
+        """The same surfaces with every local thickness scaled to the mean ``thickness_m`` (the
+        material of the foundation only: the articular surfaces do not move; see
+        :func:`hipocp.contact.pair.thicker` for a change of the layer geometry)."""
+        scale = thickness_m / self.thickness_m
+        faces = None if self.face_thickness_m is None else self.face_thickness_m * scale
+        return replace(self, thickness_m=thickness_m, face_thickness_m=faces)
 
     def with_modulus(self, modulus_pa: float) -> Cartilage:
         return replace(self, modulus_pa=modulus_pa)
 
 
+def _taylor_log(q, qm, log):
+    """-ln(1 - q), continued past ``qm`` by its second-order Taylor polynomial."""
+    a = 1.0 - qm
+    return -log(a) + (q - qm) / a + 0.5 * (q - qm) ** 2 / a**2
+
+
 def pressure_law(d, *, law: str, thickness, k_aggregate):
-    """Pressure (Pa) of a non-negative penetration ``d`` (m); numpy or CasADi."""
+    """Pressure (Pa) of a non-negative penetration ``d`` (m); numpy or CasADi.
+
+    The log law is continued past :data:`LOG_LAW_LIMIT` of the thickness by its second-order
+    Taylor polynomial (finite and twice differentiable everywhere).
+    """
     if law == "linear":
         return k_aggregate * d / thickness
     if law == "log":
-        log = ca.log if isinstance(d, (ca.SX, ca.MX, ca.DM)) else np.log
-        return -k_aggregate * log(1 - d / thickness)
+        q, qm = d / thickness, LOG_LAW_LIMIT
+        if isinstance(d, (ca.SX, ca.MX, ca.DM)) or isinstance(thickness, (ca.SX, ca.MX)):
+            inside = -ca.log(1 - ca.fmin(q, qm))
+            return k_aggregate * ca.if_else(q <= qm, inside, _taylor_log(q, qm, ca.log))
+        q = np.asarray(q, dtype=float)
+        inside = -np.log(1 - np.minimum(q, qm))
+        return k_aggregate * np.where(q <= qm, inside, _taylor_log(q, qm, np.log))
     raise ValueError(f"unknown contact law {law!r}; expected one of {LAWS}")
 
 
-def penetration(cartilage: Cartilage, u, x=None):
-    """Penetration :math:`d_i(u)` (m) of every face; ``u`` is a 3-vector (numpy or CasADi)."""
-    x = cartilage.mesh.centroids_m if x is None else x
-    c0 = np.asarray(cartilage.head_centre_m, dtype=float)
-    rho = np.linalg.norm(x - c0, axis=1)
+def penetration(cartilage: Cartilage, u):
+    """Penetration :math:`d_i(u)` (m) of every face, and :math:`x_i - c_i - u` (3, F).
+
+    ``u`` is the head translation, a 3-vector (numpy or CasADi).
+    """
+    w0 = cartilage.face_x_m - cartilage.face_centres_m
+    rho = np.linalg.norm(w0, axis=1)
+    kappa = cartilage.face_kappa
+    unit_kappa = cartilage.normal_factor is None
+    offset = -cartilage.face_gap_m + kappa * rho
     if isinstance(u, (ca.SX, ca.MX)):
-        rel = ca.DM(x.T) - ca.repmat(c0 + u, 1, x.shape[0])
+        rel = ca.DM(w0.T) - ca.repmat(u, 1, w0.shape[0])
         dist = ca.sqrt(ca.sum1(rel**2)).T
-        return ca.DM(rho - cartilage.clearance_m) - dist, rel
-    rel = (x - (c0 + np.asarray(u, dtype=float))).T
-    return rho - cartilage.clearance_m - np.linalg.norm(rel, axis=0), rel
+        return ca.DM(offset) - (dist if unit_kappa else ca.DM(kappa) * dist), rel
+    rel = (w0 - np.asarray(u, dtype=float).reshape(3)).T
+    return offset - kappa * np.linalg.norm(rel, axis=0), rel
 
 
 def contact_state(
     cartilage: Cartilage, u, *, smooth: bool = True, thickness=None, k_aggregate=None
 ):
-    """Face pressures (Pa) and the force (N) and moment about the head centre (N·m) on the head.
+    """Face pressures (Pa), the force (N) on the head and its moment (N·m) about the head
+    centre :math:`c(u)`.
 
     With ``smooth=False`` (numpy only) the exact positive part is used, as for reporting.
-    ``thickness`` and ``k_aggregate`` override the cartilage's values (they may be CasADi
-    parameters, so that one NLP serves several cartilage variants).
+    ``thickness`` and ``k_aggregate`` override the cartilage's mean thickness (every local
+    thickness scaled with it) and aggregate modulus; they may be CasADi parameters, so that one
+    NLP serves several cartilage materials.
     """
-    thickness = cartilage.thickness_m if thickness is None else thickness
+    h_scale = 1.0 if thickness is None else thickness / cartilage.thickness_m
     k_aggregate = cartilage.aggregate_modulus_pa if k_aggregate is None else k_aggregate
     d, rel = penetration(cartilage, u)
     symbolic = isinstance(u, (ca.SX, ca.MX))
@@ -218,16 +367,25 @@ def contact_state(
         d_pos = smooth_pos(d, cartilage.smoothing_m)
     else:
         d_pos = np.maximum(d, 0.0)
-    p = pressure_law(d_pos, law=cartilage.law, thickness=thickness, k_aggregate=k_aggregate)
-    area = cartilage.mesh.areas_m2
+    uniform_h = cartilage.face_thickness_m is None
+    if symbolic:
+        h = cartilage.thickness_m * h_scale if uniform_h else ca.DM(cartilage.face_h_m) * h_scale
+    else:
+        h = cartilage.face_h_m * h_scale
+    p = pressure_law(d_pos, law=cartilage.law, thickness=h, k_aggregate=k_aggregate)
+    weight = cartilage.mesh.areas_m2 * cartilage.face_kappa
+    lever = (cartilage.face_centres_m - np.asarray(cartilage.head_centre_m, dtype=float)).T
     if symbolic:
         dist = ca.sqrt(ca.sum1(rel**2))
-        unit_to_head = -rel / ca.repmat(dist, 3, 1)
-        force = unit_to_head @ (p * ca.DM(area))
-        moment = ca.DM.zeros(3, 1)  # sphere normals pass through the centre
+        unit_out = rel / ca.repmat(dist, 3, 1)
+        force = -(unit_out @ (p * ca.DM(weight)))
+        if cartilage.spherical:
+            return p, force, ca.DM.zeros(3, 1)
+        face_forces = -unit_out * ca.repmat((p * ca.DM(weight)).T, 3, 1)
+        moment = ca.sum2(ca.cross(ca.DM(lever), face_forces, 1))
         return p, force, moment
-    unit_to_head = -rel / np.linalg.norm(rel, axis=0)
-    face_forces = unit_to_head * (p * area)
+    unit_out = rel / np.linalg.norm(rel, axis=0)
+    face_forces = -unit_out * (p * weight)
     force = face_forces.sum(axis=1)
-    moment = np.cross(-unit_to_head, face_forces, axis=0).sum(axis=1)  # lever along the normal
+    moment = np.cross(lever, face_forces, axis=0).sum(axis=1)
     return p, force, moment

@@ -59,7 +59,7 @@ from __future__ import annotations
 import inspect
 import logging
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import meshio
@@ -82,6 +82,7 @@ from hipocp.contact.checks import (  # noqa: F401  (re-exported: the mesh half o
     validate_surface,
 )
 from hipocp.contact.foundation import Cartilage, SurfaceMesh, validate_against_head
+from hipocp.contact.pair import _area_stats, contact_pair, layer_thickness, transformed
 
 log = logging.getLogger("hipocp")
 
@@ -413,6 +414,8 @@ class CartilageImport:
     between the two articular faces (negative where they overlap), each an area-weighted mean
     along rays from the head centre through the acetabular articular faces (empty without a
     femoral file). ``thickness_source`` is ``"measured"``, ``"parameter"`` or ``"default"``.
+    ``pair_summary`` describes the two-surface contact (gaps, local thicknesses, faces left out;
+    :func:`hipocp.contact.pair.contact_pair`) when the femoral layer is given.
     """
 
     cartilage: Cartilage
@@ -429,6 +432,7 @@ class CartilageImport:
     thickness_source: str
     layer_thickness_m: dict
     opening_axis_pelvis: np.ndarray
+    pair_summary: dict | None = None
 
     @property
     def n_faces_articular(self) -> int:
@@ -464,10 +468,12 @@ def load_cartilage(
     head_path=None,
     thickness_m: float | None = None,
     units: str = "mm",
+    head_units: str | None = None,
     closed: bool = True,
     rim_cos: float = 0.5,
     hole_fraction: float = 0.25,
     check_opening: bool = True,
+    max_gap_m: float = 3.0e-3,
     name: str | None = None,
     **material,
 ) -> CartilageImport:
@@ -487,9 +493,13 @@ def load_cartilage(
         radius are then fitted to its articular (outer) face, and the combined thickness is
         measured; its fovea may leave a hole in its articular face.
     thickness_m : float, optional
-        Combined thickness; overrides the measured one. Default: measured with ``head_path``,
-        else that of :func:`~hipocp.generic.cartilage.generic_cartilage` (4 mm).
+        Combined thickness, the same at every face; overrides the measured local thicknesses.
+        Default: measured face by face with ``head_path``, else that of
+        :func:`~hipocp.generic.cartilage.generic_cartilage` (4 mm).
     units, closed : passed to :func:`read_surface` / :func:`validate_surface`.
+    head_units : units of ``head_path`` (default ``units``); the two layers' sphere fits must
+        then agree in size, or the units disagree (an error).
+    max_gap_m : passed to :func:`~hipocp.contact.pair.contact_pair`.
     rim_cos, hole_fraction : passed to :func:`split_layer`.
     check_opening : bool
         Require the cup opening axis to point inferiorly and laterally in the pelvis frame (a
@@ -498,7 +508,17 @@ def load_cartilage(
         Cartilage name (default: the file name).
     **material
         ``modulus_pa``, ``poisson``, ``law``, ``clearance_m``, ``smoothing_m``; defaults from
-        :func:`~hipocp.generic.cartilage.generic_cartilage`.
+        :func:`~hipocp.generic.cartilage.generic_cartilage` (``clearance_m`` 0: with the
+        femoral layer the measured gaps are used as they are, a clearance is added to them only
+        when given).
+
+    Returns
+    -------
+    CartilageImport
+        With ``head_path``, its cartilage is the two-surface contact of
+        :func:`~hipocp.contact.pair.contact_pair` (per-face gap, local thickness and femoral
+        normal); without it, the acetabular articular face alone, congruent with the head at
+        every face up to ``clearance_m``.
     """
     defaults = _material_defaults()
     unknown = set(material) - (set(defaults) - {"thickness_m"})
@@ -522,7 +542,7 @@ def load_cartilage(
     }
     if head_path is not None:
         head_source = str(head_path)
-        head_layer = read_surface(head_path, units=units)
+        head_layer = read_surface(head_path, units=units if head_units is None else head_units)
         validate_surface(head_layer, closed=closed, source=head_source)
         femoral_split = split_layer(
             head_layer,
@@ -536,6 +556,13 @@ def load_cartilage(
         sheets["fc_articular"] = femoral_split.surface
         sheets["fc_bone"] = _submesh(head_layer, femoral_split.opposite_faces)
     centre, head_radius = head_fit[0], head_fit[1]
+    if head_path is not None and not 0.7 < head_radius / articular_fit[1] < 1.4:
+        raise ValueError(
+            f"{source}, {head_source}: the mesh units disagree: the femoral articular face "
+            f"fits a sphere of {head_radius:.4g} m and the acetabular one {articular_fit[1]:.4g} "
+            f"m (read as units={units!r} and head_units={head_units or units!r}); the two "
+            "layers of one hip have nearly the same radius"
+        )
     lo, hi = _PLAUSIBLE_RADIUS_M
     for label, radius in (("acetabular articular face", articular_fit[1]), ("head", head_radius)):
         if not lo <= radius <= hi:
@@ -584,14 +611,45 @@ def load_cartilage(
             f"{frame if isinstance(frame, str) else 'matrix'!r} (or pass check_opening=False)"
         )
     params = {k: material.get(k, defaults[k]) for k in defaults if k != "thickness_m"}
-    cartilage = Cartilage(
-        mesh=mesh,
-        head_centre_m=tuple(float(v) for v in hjc),
-        head_radius_m=float(head_radius),
-        thickness_m=thickness,
-        name=name or Path(path).name,
-        **params,
-    )
+    pair_summary = None
+    if head_path is None:
+        cartilage = Cartilage(
+            mesh=mesh,
+            head_centre_m=tuple(float(v) for v in hjc),
+            head_radius_m=float(head_radius),
+            thickness_m=thickness,
+            name=name or Path(path).name,
+            **params,
+        )
+    else:
+        clearance = params.pop("clearance_m")
+        pair = contact_pair(
+            surface,
+            femoral_split.surface,
+            face_thickness_m=1.0 if thickness_m is None else thickness,  # measured below
+            head_centre_m=centre,
+            head_radius_m=head_radius,
+            clearance_m=clearance,
+            max_gap_m=max_gap_m,
+            source=source,
+            femoral_source=head_source,
+            name=name or Path(path).name,
+            **params,
+        )
+        pair_summary = dict(pair.summary)
+        scan = pair.cartilage
+        if thickness_m is None:
+            local, info = layer_thickness(pair, sheets["ac_bone"], sheets["fc_bone"])
+            area = scan.mesh.areas_m2
+            thickness = float(np.average(local, weights=area))
+            scan = replace(scan, face_thickness_m=local, thickness_m=thickness)
+            pair_summary["thickness_mm"] = {
+                k: 1e3 * v for k, v in _area_stats(local, area).items()
+            } | info
+        else:
+            pair_summary["thickness_mm"] = {"uniform": thickness * 1e3}
+        pair_summary["thickness_source"] = how
+        cartilage = transformed(scan, rot, centre, hjc)
     return CartilageImport(
         cartilage=cartilage,
         source=source,
@@ -607,6 +665,7 @@ def load_cartilage(
         thickness_source=how,
         layer_thickness_m=measured,
         opening_axis_pelvis=axis,
+        pair_summary=pair_summary,
     )
 
 

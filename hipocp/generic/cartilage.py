@@ -3,8 +3,11 @@ r"""A generic acetabular lunate (horseshoe) cartilage surface for the elastic-fo
 Geometry, in the pelvis frame (X anterior, Y superior, Z lateral for the right hip; origin at the
 hip joint centre, which is the femoral head centre):
 
-* the spring (bone-side) surface is part of the sphere of radius :math:`R = r + h` about the
-  origin, with :math:`r` the femoral head radius and :math:`h` the combined cartilage thickness;
+* the femoral head is the sphere of radius :math:`r` about the origin, and the acetabular
+  articular surface, on which the springs sit and the pressure is evaluated, is the concentric
+  sphere of radius :math:`r + g`, with :math:`g` the radial clearance (default 0: congruent);
+  the combined cartilage thickness :math:`h` is a stated number (the subchondral bones are at
+  :math:`r - h_f` and :math:`r + g + h_a`);
 * the acetabular opening axis (out of the cup) for the radiographic inclination :math:`i` and
   anteversion :math:`a` of Murray (1993) is :math:`n = (\sin a, -\cos a \cos i, \cos a \sin i)`;
   the cup apex (pole) is :math:`-n`;
@@ -24,14 +27,14 @@ Orthop 30:809) and 20–25 cm² measured on 3D CT (Am J Sports Med 2020, 48:1967
 10.1177/0363546520924038). The default opening (inclination 45°, anteversion 20°) is close to the
 21° version and 48° inclination measured on 66 bony acetabula (Köhnlein et al. 2009, Clin Orthop
 Relat Res 467:682), whose rim runs within about 20° of the hemispheric level; the default
-coverage of 85° sits in that range. On the spring sphere (radius :math:`R > r`) the same region has
-the area scaled by :math:`(R/r)^2`, which is what :class:`~hipocp.contact.SurfaceMesh` reports.
+coverage of 85° sits in that range. The mesh lies on the acetabular articular sphere, so its face
+areas are those of the articular surface (scaled by :math:`((r+g)/r)^2` from the head's).
 
 The mesh is a near-uniform triangulation: a Fibonacci lattice on the whole sphere, triangulated
 by its convex hull, keeps the faces whose centroid lies in the lunate region. Its vertices lie on
-the sphere; the face centroids sit slightly inside it (chord sag), which the congruent reference
-of :func:`hipocp.contact.penetration` makes harmless. Every face is oriented with its normal toward
-the head centre.
+the sphere; the face centroids sit slightly inside it (chord sag), so the contact points of the
+faces are the centroids projected radially onto the sphere: every face's gap is then exactly the
+clearance. Every face is oriented with its normal toward the head centre.
 """
 
 from __future__ import annotations
@@ -286,6 +289,7 @@ def lunate_surface(
     notch_half_width_deg: float = DEFAULT_ANGLES["notch_half_width_deg"],
     n_faces: int = 2400,
     fossa: bool = True,
+    radius_m: float | None = None,
 ) -> SurfaceMesh:
     """Triangulated generic acetabular lunate surface, normals facing the head centre.
 
@@ -294,8 +298,9 @@ def lunate_surface(
     head_radius_m : float
         Femoral head radius (about 25 mm in adults).
     thickness_m : float
-        Combined acetabular + femoral cartilage thickness; the mesh lies on the sphere of radius
-        ``head_radius_m + thickness_m`` about the origin.
+        Combined acetabular + femoral cartilage thickness; without ``radius_m`` the mesh lies
+        on the sphere of radius ``head_radius_m + thickness_m`` (the acetabular bone side of a
+        congruent pair).
     inclination_deg, anteversion_deg : float
         Radiographic inclination and anteversion of the acetabular opening (Murray 1993).
     coverage_deg : float
@@ -310,6 +315,9 @@ def lunate_surface(
         Target number of faces; the result is within a few per cent of it.
     fossa : bool
         ``False`` gives the full spherical cap (no fossa, no notch).
+    radius_m : float, optional
+        Radius of the sphere the mesh lies on (the articular surface: head radius plus
+        clearance).
 
     Returns
     -------
@@ -350,7 +358,9 @@ def lunate_surface(
         mesh = _triangulate(n_points, keep)
     if len(mesh.faces) == 0:
         raise ValueError("the lunate region is empty for these angles")
-    radius = head_radius_m + thickness_m
+    radius = head_radius_m + thickness_m if radius_m is None else radius_m
+    if not (np.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius_m must be positive, got {radius!r}")
     return SurfaceMesh(points_m=mesh.points_m * radius, faces=mesh.faces)
 
 
@@ -361,36 +371,47 @@ def generic_cartilage(
     modulus_pa: float = 12.0e6,
     poisson: float = 0.49,
     law: str = "linear",
-    clearance_m: float = 0.5e-3,
-    smoothing_m: float = 1.0e-7,
+    clearance_m: float = 0.0,
+    smoothing_m: float = 2.0e-8,
     name: str = "generic lunate cartilage",
     **geometry,
 ) -> Cartilage:
-    """Generic adult acetabular cartilage on the lunate surface, head centred at the origin.
+    """Generic adult acetabular cartilage: a spherical head in a concentric lunate surface.
 
     Parameters
     ----------
     head_radius_m : float
-        Femoral head radius, 25 mm: a typical adult value (head diameters of about 45–55 mm).
+        Femoral head radius (the femoral articular surface), 25 mm: a typical adult value (head
+        diameters of about 45–55 mm).
     thickness_m : float
-        Combined acetabular + femoral thickness, 4 mm: each layer is about 1.3–2 mm thick in
-        the loaded region (needle measurements of Shepherd & Seedhom 1999, Ann Rheum Dis 58:27).
+        Combined acetabular + femoral thickness, 4 mm, the same at every face: each layer is
+        about 1.3–2 mm thick in the loaded region (needle measurements of Shepherd & Seedhom
+        1999, Ann Rheum Dis 58:27).
     modulus_pa, poisson : float
-        Linear-elastic Young's modulus 12 MPa and Poisson's ratio 0.49: the instantaneous
-        response of cartilage under gait loading rates is nearly incompressible, as modelled in
-        validated hip FE models (Anderson et al. 2008, J Biomech Eng 130:051008) and their
-        discrete-element counterpart (Abraham et al. 2013, J Biomech 46:1121). The aggregate
-        modulus of the foundation is then K = E(1-nu)/((1+nu)(1-2nu)) = 205 MPa.
+        Linear-elastic Young's modulus 12 MPa and Poisson's ratio 0.49 (the default of
+        :class:`~hipocp.contact.Cartilage` too): the instantaneous response of cartilage under
+        gait loading rates is nearly incompressible, as modelled in validated hip FE models
+        (Anderson et al. 2008, J Biomech Eng 130:051008) and their discrete-element counterpart
+        (Abraham et al. 2013, J Biomech 46:1121). The aggregate modulus of the foundation is
+        then K = E(1-nu)/((1+nu)(1-2nu)) = 205 MPa. The foundation has no Poisson coupling
+        between faces, so K, and with it the pressure, depends strongly on nu (see
+        ``docs/contact.md`` for the sweep).
     law : str
         ``"linear"`` (default) or ``"log"``, the elastic-foundation laws of Bei & Fregly 2004
         (Med Eng Phys 26:777) after Blankevoort et al. 1991.
     clearance_m : float
-        Radial clearance 0.5 mm between head and socket at zero translation. Natural hips are
-        not congruent spheres (the socket is slightly larger than the head in the unloaded
-        joint); without clearance a spherical elastic foundation spreads any load over the
-        whole lunate and its peak pressure is only 3F/(2 pi R^2), about 2 MPa at walking loads,
-        well below measured and FE values (Harris et al. 2012; Anderson et al. 2008).
-    smoothing_m, name
+        Radial clearance between the head and the acetabular articular surface at zero
+        translation, >= 0. Default 0: the generic pair is congruent, because there is no
+        agreed value for the unloaded radial mismatch of natural hips (they are known to be
+        incongruent, Bullough et al. 1968, Nature 217:1290, but by an amount that
+        varies between hips and across the surface). A clearance is a chosen number that sets
+        the peak pressure (a larger mismatch concentrates the load at the dome); the segmented
+        pairs of :func:`hipocp.contact.surfaces.load_pair` carry their own gaps instead.
+    smoothing_m : float
+        Width of the smooth positive part in the NLP, 2e-8 m: a congruent pair has many faces
+        near zero penetration, each adding up to half the width; at this width the smoothed
+        resultant stays within 0.02 % of the exact law over the default stance.
+    name
         Passed to :class:`~hipocp.contact.Cartilage`.
     **geometry
         Angles, ``n_faces`` and ``fossa``, passed to :func:`lunate_surface`.
@@ -398,8 +419,21 @@ def generic_cartilage(
     Returns
     -------
     Cartilage
+        Springs on the acetabular articular sphere of radius ``head_radius_m + clearance_m``;
+        face contact points on that sphere, so the gap is the clearance at every face and the
+        contact moment about the head centre is zero.
     """
-    mesh = lunate_surface(head_radius_m=head_radius_m, thickness_m=thickness_m, **geometry)
+    if not (np.isfinite(clearance_m) and clearance_m >= 0):
+        raise ValueError(
+            f"clearance_m must be >= 0, got {clearance_m!r} (a negative clearance would press "
+            "the head into the acetabular surface at zero translation)"
+        )
+    radius = head_radius_m + clearance_m
+    mesh = lunate_surface(
+        head_radius_m=head_radius_m, thickness_m=thickness_m, radius_m=radius, **geometry
+    )
+    x = mesh.centroids_m
+    points = radius * x / np.linalg.norm(x, axis=1, keepdims=True)
     return Cartilage(
         mesh=mesh,
         head_centre_m=(0.0, 0.0, 0.0),
@@ -411,4 +445,5 @@ def generic_cartilage(
         clearance_m=clearance_m,
         smoothing_m=smoothing_m,
         name=name,
+        face_points_m=points,
     )

@@ -64,6 +64,11 @@ def structural_signature(problem: Problem) -> str:
             cart.law,
             float(cart.clearance_m),
             float(cart.smoothing_m),
+            cart.face_x_m.tobytes(),
+            cart.face_gap_m.tobytes(),
+            (cart.face_h_m / cart.thickness_m).tobytes(),
+            np.ascontiguousarray(cart.face_centres_m).tobytes(),
+            cart.face_kappa.tobytes(),
         )
     blob = cloudpickle.dumps(
         (problem.model, problem.mode, problem.terms, problem.options, contact), protocol=5
