@@ -257,9 +257,12 @@ class InstantNLP:
         ):
             differ.append("mesh")
         if "mesh" not in differ:
-            for key in ("face_x_m", "face_gap_m", "face_centres_m", "face_kappa"):
+            for key in ("face_x_m", "face_centres_m", "face_kappa"):
                 if not np.array_equal(getattr(ours, key), getattr(cartilage, key)):
                     differ.append(key)
+            gaps = (c.face_gap_m - c.clearance_m for c in (ours, cartilage))
+            if not np.array_equal(*gaps):
+                differ.append("gap_m")
             rel_a = ours.face_h_m / ours.thickness_m
             rel_b = cartilage.face_h_m / cartilage.thickness_m
             if not np.allclose(rel_a, rel_b, rtol=1e-12, atol=0):

@@ -94,7 +94,12 @@ def test_warm_start_needs_fewer_iterations_than_cold(problem, coupled):
     cold_iters = sum(r.iterations for r in cold.records)
     assert cold.solved.all()
     assert warm_iters < cold_iters
-    np.testing.assert_allclose(cold.hcf_pelvis_n, coupled.hcf_pelvis_n, rtol=1e-5, atol=1e-3)
+    # both reach the same optimum: at the default tolerance (1e-8) the congruent pair's nearly
+    # flat directions leave up to 5e-3 N between the two, so compare tighter solves
+    tight = problem.with_options(tol=1e-10)
+    warm_t = solve(tight, progress=False)
+    cold_t = solve(tight.with_options(warm_start=False), progress=False)
+    np.testing.assert_allclose(cold_t.hcf_pelvis_n, warm_t.hcf_pelvis_n, rtol=1e-5, atol=1e-3)
 
 
 def test_nlp_is_built_once_and_reused(problem):

@@ -47,11 +47,13 @@ def client():
 
 
 def test_shared_nlp_gives_the_numbers_of_a_fresh_one(small):
-    """Thickness and modulus are NLP parameters: rebinding the cartilage is exact."""
+    """The foundation's thickness and modulus are NLP parameters: rebinding the cartilage is
+    exact."""
     base = build_nlp(small)
-    for variant in (CartilageVariant("t", thickness_factor=1.25), CartilageVariant("m", 1, 0.5)):
+    cart = small.cartilage
+    for varied in (cart.with_thickness(1.25 * cart.thickness_m), cart.with_modulus(6e6)):
         for mode in ("coupled", "uncoupled"):
-            p = small.with_cartilage(variant.apply(small.cartilage)).with_mode(mode)
+            p = small.with_cartilage(varied).with_mode(mode)
             nlp = base if mode == "coupled" else build_nlp(small.with_mode(mode))
             fresh = solve(p, progress=False)
             shared = solve(p, nlp=nlp.with_cartilage(p.cartilage), progress=False)
