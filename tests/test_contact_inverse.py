@@ -88,8 +88,14 @@ def test_unreachable_force_is_a_failure_with_its_reason(uncoupled):
 
 
 def test_a_failed_contact_only_step_flags_its_instant():
-    # a bound of 1 % of the thickness (0.04 mm) keeps the head inside the 0.5 mm clearance
-    problem = default_problem(n_instants=3, mode="uncoupled").with_options(translation_bound=0.01)
+    # a bound of 1 % of the thickness (0.04 mm) keeps the head inside a 0.5 mm clearance
+    from hipocp.generic.cartilage import generic_cartilage
+
+    problem = (
+        default_problem(n_instants=3, mode="uncoupled")
+        .with_cartilage(generic_cartilage(clearance_m=0.5e-3))
+        .with_options(translation_bound=0.01)
+    )
     res = solve(problem, progress=False)
     assert not res.solved.any()
     for record in res.records:

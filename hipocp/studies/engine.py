@@ -53,6 +53,7 @@ def structural_signature(problem: Problem) -> str:
     values or the cartilage thickness, modulus and Poisson's ratio (parameters of the NLP).
     """
     import cloudpickle
+    import numpy as np
 
     cart = problem.cartilage
     contact = None
