@@ -274,3 +274,21 @@ def test_layers_that_do_not_overlap_are_refused():
     deep = sphere_mesh(R_HEAD + G + 2e-3, n_points=4000)
     with pytest.raises(ValueError, match="beyond its local thickness"):
         contact_pair(cup, deep, face_thickness_m=1e-3, head_centre_m=(0, 0, 0), max_gap_m=5e-3)
+
+
+def test_contact_response_of_the_congruent_hemisphere():
+    from hipocp.contact.response import contact_response
+
+    cart = analytic_cup(0.0, n_faces=8000)
+    force = 2000.0
+    r = contact_response(cart, (0.0, -force, 0.0))  # the cup pushes the head down
+    np.testing.assert_allclose(r.force_n, (0.0, -force, 0.0), atol=1e-6 * force)
+    # congruent: p = K s cos(theta) / h, F = 2 pi K s R^2 / (3 h), so the peak is 3F/(2 pi R^2)
+    assert r.peak_pressure_pa == pytest.approx(3 * force / (2 * np.pi * R_HEAD**2), rel=5e-3)
+    # the mean over the hemisphere's area: the integral of cos(theta) halves the peak
+    assert r.mean_pressure_pa == pytest.approx(3 * force / (4 * np.pi * R_HEAD**2), rel=5e-3)
+    # the whole cup but the faces on the rim (theta at 90°, no penetration)
+    assert r.contact_area_m2 == pytest.approx(cart.mesh.areas_m2.sum(), rel=1e-3)
+    assert r.contact_area_m2 < cart.mesh.areas_m2.sum()
+    np.testing.assert_allclose(r.pressure_centre_m[[0, 2]], 0.0, atol=1e-4)
+    np.testing.assert_array_equal(r.moment_nm, 0.0)
