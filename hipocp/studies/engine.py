@@ -26,7 +26,7 @@ import time
 import uuid
 from collections import OrderedDict
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from tqdm import tqdm
@@ -81,6 +81,7 @@ class _WorkerState(threading.local):
     def __init__(self):
         self.nlps: OrderedDict[str, InstantNLP] = OrderedDict()
         self.starts: OrderedDict[str, dict] = OrderedDict()
+        self.stances: OrderedDict[str, object] = OrderedDict()
         self.builds = 0
 
 
@@ -135,8 +136,45 @@ def start_signature(problem: Problem) -> str:
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
+def _lru(cache: OrderedDict, key: str, make: Callable):
+    if key not in cache:
+        cache[key] = make()
+        while len(cache) > _CACHE_SIZE:
+            cache.popitem(last=False)
+    cache.move_to_end(key)
+    return cache[key]
+
+
+def cached_stance(problem: Problem) -> Problem:
+    """The problem with its trial expressed instant by instant (a
+    :class:`~hipocp.trial.StanceLoads`), from this worker thread's cache: runs on one trial
+    (a Monte Carlo study's samples) compute the muscle geometry and loads of its instants once.
+    """
+    import cloudpickle
+
+    from hipocp.trial import StanceLoads, instant_loads
+
+    if isinstance(problem.trial, StanceLoads):
+        return problem
+    blob = cloudpickle.dumps((problem.model, problem.trial, problem.n_instants), protocol=5)
+
+    def make():
+        trial = problem.trial.resampled(problem.n_instants)
+        return StanceLoads(
+            name=trial.name,
+            source=trial.source,
+            body_mass_kg=trial.body_mass_kg,
+            time_s=trial.time_s,
+            loads=tuple(instant_loads(problem.model, trial, k) for k in range(problem.n_instants)),
+        )
+
+    stance = _lru(_STATE.stances, hashlib.sha256(blob).hexdigest()[:16], make)
+    return replace(problem, trial=stance)
+
+
 def solve_cached(problem: Problem, *, reuse_starts: bool = False) -> Results:
-    """:func:`hipocp.solve.solve` with the worker's cached NLP (no progress bar).
+    """:func:`hipocp.solve.solve` with the worker's cached NLP and stance (:func:`cached_stance`),
+    without a progress bar.
 
     With ``reuse_starts``, every instant is warm-started from the same instant of the last run
     this worker thread solved with the same :func:`start_signature` (runs that differ only in
@@ -149,14 +187,8 @@ def solve_cached(problem: Problem, *, reuse_starts: bool = False) -> Results:
 
     with _SOLVE_LOCK:
         nlp, _ = cached_nlp(problem)
-        starts = None
-        if reuse_starts:
-            sig = start_signature(problem)
-            starts = _STATE.starts.setdefault(sig, {})
-            _STATE.starts.move_to_end(sig)
-            while len(_STATE.starts) > _CACHE_SIZE:
-                _STATE.starts.popitem(last=False)
-        return solve(problem, nlp=nlp, progress=False, starts=starts)
+        starts = _lru(_STATE.starts, start_signature(problem), dict) if reuse_starts else None
+        return solve(cached_stance(problem), nlp=nlp, progress=False, starts=starts)
 
 
 def _execute(fn: Callable, key: str, shared: dict, kwargs: dict):
