@@ -58,7 +58,12 @@ MAX_PASSES = 8
 
 
 def resolve_coordinates(
-    model: OsimModel, values: Mapping[str, np.ndarray], *, source=None, n_frames: int | None = None
+    model: OsimModel,
+    values: Mapping[str, np.ndarray],
+    *,
+    source=None,
+    n_frames: int | None = None,
+    warn: bool = True,
 ) -> dict[str, np.ndarray]:
     """Every coordinate's values over the frames, as OpenSim resolves them.
 
@@ -66,14 +71,16 @@ def resolve_coordinates(
     ----------
     values : coordinate name -> values (SI) over the frames; names that are not coordinates of
         the model are ignored.
-    source : named in the warning (e.g. the kinematics file).
+    source : named in the warnings (e.g. the kinematics file).
     n_frames : the number of frames when ``values`` is empty.
+    warn : ``False`` for no warnings (values already resolved once).
 
     Returns
     -------
     dict of every coordinate's values: from ``values`` where given, else the default value
     (one warning lists those, couplers' dependents excepted); each coupler's dependent set to
-    ``scale f(independent)``.
+    ``scale f(independent)``. Values outside a coordinate's range are used as given, with one
+    warning listing them (radians or metres).
     """
     arrays = {k: np.asarray(v) for k, v in values.items() if k in model.coordinates}
     shapes = {a.shape for a in arrays.values()}
@@ -83,13 +90,27 @@ def resolve_coordinates(
     dtype = np.result_type(float, *arrays.values()) if arrays else float
     dependents = model.dependent_coordinates
     missing = [c for c in model.coordinates if c not in arrays and c not in dependents]
-    if missing:
+    if missing and warn:
         log.warning(
             "%s: %d coordinates of %s are not given and stay at their default values: %s",
             source or "coordinates",
             len(missing),
             model.path.name,
             ", ".join(missing),
+        )
+    outside = []
+    for name, a in arrays.items():
+        lo, hi = model.coordinates[name].range
+        v = np.real(a)
+        if v.size and (v.min() < lo - 1e-9 or v.max() > hi + 1e-9):
+            outside.append(f"{name} {v.min():.4g} to {v.max():.4g} (range {lo:.4g} to {hi:.4g})")
+    if outside and warn:
+        log.warning(
+            "%s: coordinates outside their range in %s, used as given (is the kinematics from "
+            "a model with other conventions?): %s",
+            source or "coordinates",
+            model.path.name,
+            "; ".join(outside),
         )
     q = {
         name: np.array(arrays[name], dtype=dtype)
@@ -553,6 +574,7 @@ def path_geometry(
     *,
     source=None,
     warn_inside: bool = True,
+    warn_coordinates: bool = True,
     as_opensim: bool = True,
 ) -> PathGeometry:
     r"""Lengths and moment arms of ``muscles`` about ``coordinates`` over the frames of ``q``.
@@ -565,6 +587,7 @@ def path_geometry(
         coordinate is that about its independent one divided by the coupling derivative.
     source : named in warnings.
     warn_inside : warn when a path point lies inside a wrap cylinder.
+    warn_coordinates : warn about missing coordinates and values outside their ranges.
     as_opensim : lengths of paths with two or more wraps as OpenSim 4.6 reports them (see
         Notes); ``False`` for the consistent path's length.
 
@@ -584,7 +607,7 @@ def path_geometry(
     unknown = [c for c in coordinates if c not in model.coordinates]
     if unknown:
         raise ValueError(f"{model.path}: unknown coordinates {unknown}")
-    base = resolve_coordinates(model, q, source=source)
+    base = resolve_coordinates(model, q, source=source, warn=warn_coordinates)
     f = next(iter(base.values())).shape[0]
     q_r = {c: np.asarray(v, dtype=float) for c, v in base.items()}
     used = {p.body for n in muscles for p in model.muscle(n).path} | {

@@ -311,7 +311,9 @@ def opensim_stance(
     q_frames = resolve_coordinates(
         osim, dict(zip(names, spline(times).T, strict=True)), source=kinematics_path
     )
-    geometry = path_geometry(osim, q_frames, muscles, extra, source=kinematics_path)
+    geometry = path_geometry(
+        osim, q_frames, muscles, extra, source=kinematics_path, warn_coordinates=False
+    )
     frame_poses = body_transforms(osim, q_frames)
     crossing = {name: _crossing_nodes(geometry, name, leg) for name in hip_muscles}
     crosses_hip = np.array([m in hip_muscles for m in muscles])
