@@ -325,7 +325,7 @@ def opensim_stance(
         def q_at(t):  # coordinates absent from the kinematics stay where q_frames has them
             values = {c: np.full(len(t), v[0]) for c, v in q_frames.items()}
             values |= {c: v for c, v in zip(names, spline(t).T, strict=True) if c in values}
-            return resolve_coordinates(osim, values, source=kinematics_path)
+            return resolve_coordinates(osim, values, source=kinematics_path, warn=False)
 
         capacity = _capacity(
             osim,
@@ -497,8 +497,9 @@ def _capacity(osim, muscles, curves, q_at, times, geometry, h: float, source):
     """Rigid-tendon capacity at every instant: the path lengths of ``geometry`` and their
     rates by central differences (half-step ``h``) along the kinematics spline ``q_at``."""
     names = [m.name for m in muscles]
-    plus = path_geometry(osim, q_at(times + h), names, source=source, warn_inside=False)
-    minus = path_geometry(osim, q_at(times - h), names, source=source, warn_inside=False)
+    quiet = {"source": source, "warn_inside": False, "warn_coordinates": False}
+    plus = path_geometry(osim, q_at(times + h), names, **quiet)
+    minus = path_geometry(osim, q_at(times - h), names, **quiet)
     rates = (plus.lengths_m - minus.lengths_m) / (2 * h)
     return rigid_tendon_capacity(muscles, curves, geometry.lengths_m, rates)
 
