@@ -249,3 +249,24 @@ def test_passive_force_and_minimum_activation_in_the_nlp():
     assert res.records[0].terms["activation_squared"] == pytest.approx(
         np.sum(a**2) + a_min**2, rel=1e-6
     )
+
+
+def test_muscles_without_active_capacity_are_named(tmp_path, caplog):
+    """A Millard muscle stretched past its active force-length curve: one warning naming it."""
+    import logging
+
+    from hipocp.opensim.stance import _warn_weak_muscles
+
+    osim = tmp_path / "m.osim"
+    osim.write_text(
+        "<OpenSimDocument><Model><ForceSet><objects>"
+        '<Millard2012EquilibriumMuscle name="m"/></objects></ForceSet></Model></OpenSimDocument>'
+    )
+    mu = _one_muscle()
+    length = 0.2 + np.array([0.1, 0.3])[:, None]  # optimal, then 3 l_o
+    cap = rigid_tendon_capacity([mu], read_muscle_curves(osim), length, np.zeros((2, 1)))
+    assert cap.active_max_n[1, 0] == pytest.approx(1e-3 * 1000)  # the floor
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        _warn_weak_muscles(cap, [mu], "m.osim")
+    (note,) = [r.getMessage() for r in caplog.records]
+    assert "almost no active capacity" in note and "m (fibre 1.0" in note

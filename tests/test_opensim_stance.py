@@ -271,3 +271,36 @@ def test_left_stance_is_mirrored_into_right_limb_frames(shared_data):
         assert np.median([ld.cop_m[2] for ld in stance.loads]) < 0.03
     peaks = {s: r.hcf_magnitude_n.max() / r.body_weight_n for s, r in runs.items()}
     assert 2.0 < peaks["l"] < 6.0 and 2.0 < peaks["r"] < 6.0
+
+
+def test_kinematics_outside_the_coordinate_ranges_are_named(shared_data, tmp_path, caplog):
+    """Knee flexion of the opposite sign (another model's convention): one warning naming the
+    coordinate and its ranges."""
+    model, kin, d = _paths(shared_data)
+    lines = kin.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader") + 1
+    while not lines[start].strip():
+        start += 1
+    header = [c.strip() for c in lines[start].split("\t")]
+    k = header.index("knee_angle_r")
+    rows = []
+    for line in lines[start + 1 :]:
+        cells = line.split("\t")
+        cells[k] = f"{-float(cells[k]):.6f}"
+        rows.append("\t".join(cells))
+    flipped = tmp_path / "flipped_knee.mot"
+    flipped.write_text("\n".join(lines[: start + 1] + rows) + "\n")
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        opensim_stance(
+            model,
+            flipped,
+            d / "foot_floor_loads.xml",
+            grf_path=d / "subject01_walk1_grf.mot",
+            n_instants=5,
+            equilibrium="leg",
+        )
+    notes = [r.getMessage() for r in caplog.records]
+    ranges = [n for n in notes if "outside the ranges" in n]
+    assert len(ranges) == 1
+    assert "flipped_knee.mot" in ranges[0] and "knee_angle_r" in ranges[0]
+    assert "(range -120 to 10)" in ranges[0]

@@ -48,7 +48,11 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from hipocp.model import MuscleSet
-from hipocp.opensim.capacity import read_muscle_curves, rigid_tendon_capacity
+from hipocp.opensim.capacity import (
+    CAPACITY_FLOOR,
+    read_muscle_curves,
+    rigid_tendon_capacity,
+)
 from hipocp.opensim.files import external_force_columns, read_external_loads, read_storage
 from hipocp.opensim.geometry import body_transforms, path_geometry, resolve_coordinates
 from hipocp.opensim.kinematics import (
@@ -237,6 +241,7 @@ def opensim_stance(
             f"{kinematics_path}: no column is a coordinate of {model_path.name} "
             f"(coordinates: {osim.coordinate_names})"
         )
+    _warn_out_of_range(osim, q_all, kinematics_path)
 
     forces = read_external_loads(external_loads_path)
     force = _external_force(osim, forces, leg, side, external_loads_path)
@@ -337,6 +342,7 @@ def opensim_stance(
             velocity_step_s,
             kinematics_path,
         )
+        _warn_weak_muscles(capacity, [osim.muscle(m) for m in muscles], model_path)
         for name, c in curves.items():
             if c.max_activation != 1.0:
                 log.warning(
@@ -476,6 +482,57 @@ def _crossing_nodes(geometry, name: str, leg: set[str]) -> tuple[np.ndarray, np.
         raise ValueError(f"muscle {name}: its path does not run from the pelvis onto the leg")
     rows = np.arange(first.size)
     return nodes.x[rows, first - 1], nodes.x[rows, first]
+
+
+def _warn_out_of_range(osim: OsimModel, q_all: dict, source) -> None:
+    """One warning listing the coordinates whose values leave the model's range (by more than
+    1 degree or 1 mm), e.g. kinematics made with another model's sign conventions."""
+    out = []
+    for name, values in q_all.items():
+        c = osim.coordinates[name]
+        lo, hi = c.range
+        tol = np.deg2rad(1.0) if c.motion_type == "rotational" else 1e-3
+        v_lo, v_hi = float(np.min(values)), float(np.max(values))
+        if v_lo < lo - tol or v_hi > hi + tol:
+            scale, unit = (180 / np.pi, "deg") if c.motion_type == "rotational" else (1.0, "m")
+            out.append(
+                f"{name} {v_lo * scale:.4g} to {v_hi * scale:.4g} {unit} (range "
+                f"{lo * scale:.4g} to {hi * scale:.4g})"
+            )
+    if out:
+        log.warning(
+            "%s: coordinates outside the ranges of %s (kinematics from another model or "
+            "convention?): %s",
+            source,
+            osim.path.name,
+            "; ".join(out),
+        )
+
+
+def _warn_weak_muscles(capacity, muscles, source) -> None:
+    """One warning listing the muscles whose active capacity falls to the floor at some
+    instant (fibres far off the force-length curve, or shortening at the maximum velocity)."""
+    weak = np.flatnonzero((capacity.active_max_n <= CAPACITY_FLOOR * _f0(muscles) * 1.0001).any(0))
+    if weak.size:
+        parts = []
+        for j in weak:
+            ln = capacity.fibre_length_norm[:, j]
+            vn = capacity.fibre_velocity_norm[:, j]
+            parts.append(
+                f"{muscles[j].name} (fibre {ln.min():.2f}-{ln.max():.2f} l_o, velocity "
+                f"{vn.min():.2f}-{vn.max():.2f} v_max)"
+            )
+        log.warning(
+            "%s: muscles with almost no active capacity at some instants (held at %g F0 "
+            "there; reserves take their share): %s",
+            source,
+            CAPACITY_FLOOR,
+            ", ".join(parts),
+        )
+
+
+def _f0(muscles) -> np.ndarray:
+    return np.array([m.max_isometric_force for m in muscles])
 
 
 def _search_window(time_s, start_s, end_s, source) -> tuple[float, float]:
