@@ -617,7 +617,7 @@ def path_geometry(
     wraps_used = {w.wrap_object for n in muscles for w in model.muscle(n).wraps}
     frames = _wrap_frames(model, poses, wraps_used)
     bodies = [model.ground, *model.bodies]
-    motions = [_coordinate_motion(model, q_r, poses, c, bodies) for c in coordinates]
+    motions = [coordinate_motion(model, q_r, poses, c, bodies) for c in coordinates]
     lengths = np.empty((f, len(muscles)))
     arms = np.zeros((f, len(muscles), len(coordinates)))
     nodes_out = {}
@@ -642,20 +642,46 @@ def _derivative(function, x: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class _Motion:
+class CoordinateMotion:
     """How the bodies move per unit rate of one coordinate (its couplers' dependents along).
 
     ``terms``: per joint moved, ``(downstream (n_bodies,) bool, omega (F, 3), centre (F, 3),
     drift (F, 3))``: a point ``x`` of a downstream body moves at
     ``drift + omega x (x - centre)``; ``rates``: coordinate -> its rate (F,) (1 for the
-    coordinate itself, the coupling derivative for a coupler's dependent).
+    coordinate itself, the coupling derivative for a coupler's dependent); ``bodies``: the body
+    names the ``downstream`` masks index.
     """
 
     terms: tuple
     rates: dict
+    bodies: tuple = ()
+
+    def velocity(self, body: str, point: np.ndarray, frame) -> tuple[np.ndarray, np.ndarray]:
+        """Angular velocity of ``body`` and velocity of ``point`` (ground, on that body) per
+        unit rate of the coordinate, at ``frame`` (an index or a slice of frames)."""
+        k = self.bodies.index(body)
+        omega = np.zeros(np.shape(point))
+        v = np.zeros(np.shape(point))
+        for downstream, w, centre, drift in self.terms:
+            if downstream[k]:
+                wf, r = w[frame], point - centre[frame]
+                omega = omega + wf
+                v = (
+                    v
+                    + drift[frame]
+                    + np.stack(
+                        [
+                            wf[..., 1] * r[..., 2] - wf[..., 2] * r[..., 1],
+                            wf[..., 2] * r[..., 0] - wf[..., 0] * r[..., 2],
+                            wf[..., 0] * r[..., 1] - wf[..., 1] * r[..., 0],
+                        ],
+                        axis=-1,
+                    )
+                )
+        return omega, v
 
 
-def _coordinate_motion(model: OsimModel, q, poses, name: str, bodies) -> _Motion:
+def coordinate_motion(model: OsimModel, q, poses, name: str, bodies) -> CoordinateMotion:
     """The rigid motions of the bodies per unit rate of coordinate ``name``.
 
     A coupler's dependent follows its independent coordinate with rate ``scale f'``; a moment
@@ -706,10 +732,10 @@ def _coordinate_motion(model: OsimModel, q, poses, name: str, bodies) -> _Motion
                 np.einsum("bij,bj->bi", r_f, drift),
             )
         )
-    return _Motion(tuple(terms), rates)
+    return CoordinateMotion(tuple(terms), rates, tuple(bodies))
 
 
-def _length_rate(path: _Path, nodes: Nodes, motion: _Motion, q) -> np.ndarray:
+def _length_rate(path: _Path, nodes: Nodes, motion: CoordinateMotion, q) -> np.ndarray:
     r"""Rate of the path length (F,) per unit rate of a coordinate.
 
     Each straight segment contributes :math:`\hat u \cdot (v_{end} - v_{start})`, the

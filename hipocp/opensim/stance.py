@@ -54,11 +54,14 @@ from hipocp.opensim.capacity import (
     rigid_tendon_capacity,
 )
 from hipocp.opensim.files import external_force_columns, read_external_loads, read_storage
-from hipocp.opensim.geometry import body_transforms, path_geometry, resolve_coordinates
+from hipocp.opensim.geometry import (
+    body_transforms,
+    coordinate_motion,
+    path_geometry,
+    resolve_coordinates,
+)
 from hipocp.opensim.kinematics import (
     OsimModel,
-    body_poses,
-    coordinate_values,
     coordinates_from_storage,
     read_osim,
     segment_com,
@@ -286,9 +289,6 @@ def opensim_stance(
     times = np.linspace(t0, t1, n_instants)
     spline = CubicSpline(kin.time_s, q_filtered, axis=0)
 
-    def coords_at(t):
-        return coordinate_values(osim, dict(zip(names, spline(t), strict=True)))
-
     def at(t, tt, values):
         return np.array([np.interp(t, tt, v) for v in values.T])
 
@@ -320,6 +320,17 @@ def opensim_stance(
         osim, q_frames, muscles, extra, source=kinematics_path, warn_coordinates=False
     )
     frame_poses = body_transforms(osim, q_frames)
+    body_list = [osim.ground, *osim.bodies]
+    motions = [coordinate_motion(osim, q_frames, frame_poses, c, body_list) for c in extra]
+    dynamics = None
+    if inertia:
+
+        def q_near(t):  # every coordinate over times t: the kinematics, or held as in q_frames
+            values = {c: np.full(len(t), v[0]) for c, v in q_frames.items()}
+            values |= {c: v for c, v in zip(names, spline(t).T, strict=True) if c in values}
+            return resolve_coordinates(osim, values, warn=False)
+
+        dynamics = _body_dynamics(osim, q_near, times, inertia_step_s, leg)
     crossing = {name: _crossing_nodes(geometry, name, leg) for name in hip_muscles}
     crosses_hip = np.array([m in hip_muscles for m in muscles])
     f0 = np.array([osim.muscle(m).max_isometric_force for m in muscles])
@@ -397,7 +408,7 @@ def opensim_stance(
             for b in leg
         ]
         if inertia:
-            dyn = _body_dynamics(osim, coords_at, float(t), inertia_step_s, leg)
+            dyn = {b: tuple(a[i_t] for a in v) for b, v in dynamics.items()}
             f_ground, m_ground, per_body = _inertial_loads(osim, dyn, poses, hjc)
             f_in = vector(f_ground)
             m_couple = moment(m_ground - np.cross(com - hjc, f_ground))
@@ -407,7 +418,7 @@ def opensim_stance(
         extra_arms = extra_loads = None
         if extra:
             extra_arms = geometry.moment_arms_m[i_t].T
-            extra_loads = _generalised_loads(osim, coords, extra, applied)
+            extra_loads = _generalised_loads(motions, applied, i_t)
         hip = np.array(
             [coords.get(f"hip_{a}_{side}", np.nan) for a in ("flexion", "adduction", "rotation")]
         )
@@ -573,20 +584,28 @@ def _inertia_tensor(body) -> np.ndarray:
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 
 
-def _body_dynamics(osim, coords_at, t: float, dt: float, bodies) -> dict:
+def _body_dynamics(osim, q_at, times: np.ndarray, dt: float, bodies) -> dict:
     """Centre-of-mass acceleration, angular velocity and acceleration (ground) of ``bodies``
-    at time ``t`` by central differences of the kinematics (step ``dt``)."""
-    poses = [body_poses(osim, coords_at(t + i * dt)) for i in (-2, -1, 0, 1, 2)]
+    at every time (arrays (F, 3)), by central differences of the kinematics ``q_at`` (step
+    ``dt``), every body's pose at the five shifted times computed at once."""
+    f = len(times)
+    shifted = np.concatenate([times + i * dt for i in (-2, -1, 0, 1, 2)])
+    poses = body_transforms(osim, q_at(shifted), bodies)
     out = {}
     for b in bodies:
-        c = [segment_com(osim, b, p) for p in poses[1:4]]
-        r = [p[b][0] for p in poses]
+        r_all, p_all = poses[b]
+        r = r_all.reshape(5, f, 3, 3)
+        com = np.einsum("bij,j->bi", r_all, np.asarray(osim.bodies[b].mass_center)) + p_all
+        c = com.reshape(5, f, 3)
 
-        def omega(i, r=r):  # angular velocity at pose i (1..3), ground frame
-            return _vee((r[i + 1] - r[i - 1]) / (2 * dt) @ r[i].T)
+        def omega(i, r=r):  # angular velocity at shifted pose i (1..3), ground frame
+            d = (r[i + 1] - r[i - 1]) / (2 * dt) @ np.swapaxes(r[i], -1, -2)
+            return 0.5 * np.stack(
+                [d[:, 2, 1] - d[:, 1, 2], d[:, 0, 2] - d[:, 2, 0], d[:, 1, 0] - d[:, 0, 1]], -1
+            )
 
         out[b] = (
-            (c[2] - 2 * c[1] + c[0]) / dt**2,
+            (c[3] - 2 * c[2] + c[1]) / dt**2,
             omega(2),
             (omega(3) - omega(1)) / (2 * dt),
         )
@@ -608,28 +627,17 @@ def _inertial_loads(osim, dynamics, poses, point) -> tuple[np.ndarray, np.ndarra
     return force, moment, per_body
 
 
-def _generalised_loads(osim, coords, extra, applied, h: float = 1e-6):
-    r"""Generalised force on each extra coordinate of loads applied to bodies.
+def _generalised_loads(motions, applied, frame: int) -> np.ndarray:
+    r"""Generalised force on each extra coordinate of loads applied to bodies, at one frame.
 
-    ``applied``: list of ``(body, point in ground or None, force, moment)`` (ground frame);
+    ``motions``: :class:`~hipocp.opensim.geometry.CoordinateMotion` of each coordinate (over
+    the frames); ``applied``: list of ``(body, point in ground, force, moment)`` (ground frame);
     :math:`Q_k = \sum F \cdot \partial p / \partial q_k + M \cdot \omega_k`, the points
-    moving with their bodies, by central differences.
+    moving with their bodies (analytic, couplers' dependents following).
     """
-    poses = body_poses(osim, coords)
-    local = []
-    for body, point, _force, _moment in applied:
-        r_b, o_b = poses[body]
-        local.append(None if point is None else r_b.T @ (point - o_b))
-    out = np.zeros(len(extra))
-    for k, c in enumerate(extra):
-        plus = body_poses(osim, coords | {c: coords[c] + h})
-        minus = body_poses(osim, coords | {c: coords[c] - h})
-        q = 0.0
-        for (body, _, force, moment), x in zip(applied, local, strict=True):
-            rp, op = plus[body]
-            rm, om = minus[body]
-            if x is not None:
-                q += force @ ((rp @ x + op - rm @ x - om) / (2 * h))
-            q += moment @ _vee((rp - rm) / (2 * h) @ poses[body][0].T)
-        out[k] = q
+    out = np.zeros(len(motions))
+    for k, motion in enumerate(motions):
+        for body, point, force, moment in applied:
+            omega, v = motion.velocity(body, np.asarray(point, dtype=float), frame)
+            out[k] += force @ v + moment @ omega
     return out
