@@ -1,0 +1,517 @@
+r"""Finite-element reference of the cartilage contact, solved by CalculiX (``ccx``).
+
+The slow, trusted route beside the elastic foundation of :mod:`hipocp.contact.foundation`:
+
+* the acetabular cartilage layer (the *cup*) as 10-node tetrahedra (:mod:`hipocp.contact.fe_mesh`),
+  linear elastic (E, ν of the reduced model), its bone-side face fixed;
+* the femoral side (the *head*) either rigid (every node of its mesh in one ``*RIGID BODY``)
+  or an elastic femoral cartilage layer whose bone-side face is the rigid body: the femoral
+  bone;
+* frictionless surface-to-surface contact (penalty, linear pressure-overclosure) between the
+  acetabular articular face (slave: the pressures are reported there) and the femoral
+  articular face (master);
+* **force control**: the head's rigid-body reference node carries the load (minus the hip
+  contact force: the force that pushes the head into the cup, so that the cup pushes back with
+  the HCF), its rotation is held (the reduced model translates the head only), and three weak
+  springs (:attr:`FEModel.spring_n_per_m`) tie the reference node to the ground so that the
+  system is not singular before contact closes. Their force is subtracted: the contact force
+  reported is the load less the spring force, checked against the reactions of the fixed
+  bone side. The head starts from a guessed translation (:attr:`FEModel.start_translation_m`)
+  so that contact is closed from the first increment.
+
+Units inside the input file are mm, N and MPa. Results are read from the ``.frd`` file
+(displacements and the contact block: ``CPRESS`` at the slave nodes) and the ``.dat`` file
+(total reactions).
+
+The pressure field is interpolated linearly over the four sub-triangles of each 6-node
+articular face (:func:`surface_integrals`): load and centre of pressure integrate it; the
+contact area is the tributary area of the loaded nodes; mean pressure is load over area and
+peak pressure the largest nodal pressure.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hipocp.contact.fe_mesh import _TET_FACES, TetMesh
+
+CCX = "ccx"
+MM = 1e3
+
+
+def ccx_available() -> str | None:
+    """Path of the CalculiX executable, or ``None``."""
+    return shutil.which(CCX)
+
+
+@dataclass(frozen=True)
+class FEModel:
+    """Two bodies in contact, in metres and the pelvis frame.
+
+    Parameters
+    ----------
+    cup, head : TetMesh
+        The acetabular layer and the femoral side (layer or rigid indenter).
+    centre_m : 3 floats
+        Head centre: the boundary faces are sorted against it into articular (facing it on
+        the cup, facing away on the head), bone side (the opposite) and rim (normals within
+        ``rim_cos`` of tangential).
+    modulus_pa, poisson : float
+        Linear-elastic cartilage (both layers).
+    head_rigid : bool
+        Whole head rigid (True) or elastic with its bone side rigid (False).
+    penalty_pa_per_m : float, optional
+        Slope of the contact penalty; default 100 x the aggregate modulus over the combined
+        thickness of the layers (:attr:`penalty_thickness_m`), so that the penalty adds about
+        1 % compliance to the foundation's.
+    start_translation_m : 3 floats
+        Initial head translation (the head mesh is moved by it before the solve).
+    spring_n_per_m : float
+        Stiffness of each of the three stabilising springs on the head.
+    spherical : bool
+        The layers are spherical about ``centre_m`` (the generic pair): midside nodes of
+        edges on a sphere are put on it, so that the faces are curved, not faceted.
+    """
+
+    cup: TetMesh
+    head: TetMesh
+    centre_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    modulus_pa: float = 12.0e6
+    poisson: float = 0.49
+    head_rigid: bool = False
+    penalty_thickness_m: float = 0.004
+    penalty_pa_per_m: float | None = None
+    start_translation_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    spring_n_per_m: float = 100.0
+    rim_cos: float = 0.5
+    spherical: bool = False
+    name: str = "fe"
+
+    def __post_init__(self):
+        if not (self.modulus_pa > 0 and 0 <= self.poisson < 0.5):
+            raise ValueError(
+                f"{self.name}: need E > 0 and 0 <= nu < 0.5, got {self.modulus_pa}, {self.poisson}"
+            )
+
+    @property
+    def aggregate_modulus_pa(self) -> float:
+        nu = self.poisson
+        return self.modulus_pa * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
+
+    @property
+    def penalty(self) -> float:
+        if self.penalty_pa_per_m is not None:
+            return self.penalty_pa_per_m
+        return 100.0 * self.aggregate_modulus_pa / self.penalty_thickness_m
+
+
+@dataclass(frozen=True)
+class FEResult:
+    """Contact of one FE solve (SI units); pressures at the cup's articular nodes."""
+
+    load_n: np.ndarray
+    force_on_head_n: np.ndarray
+    reaction_n: np.ndarray
+    translation_m: np.ndarray
+    surface_points_m: np.ndarray
+    surface_faces: np.ndarray
+    node_pressure_pa: np.ndarray
+    peak_pressure_pa: float
+    mean_pressure_pa: float
+    contact_area_m2: float
+    pressure_centre_m: np.ndarray
+    n_tets: int
+    n_nodes: int
+    wall_time_s: float
+    info: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- sorting faces
+
+
+def sort_boundary(mesh: TetMesh, centre, *, articular: str, rim_cos: float = 0.5):
+    """Boundary faces of ``mesh`` as (tet, local face) arrays for the articular sheet and the
+    bone-side sheet. ``articular`` is ``"inner"`` (faces whose outward normal points to the
+    centre: the acetabular layer) or ``"outer"`` (the femoral layer)."""
+    tet, local = mesh.boundary
+    tri = mesh.boundary_triangles()
+    a, b, c = (mesh.points_m[tri[:, k]] for k in range(3))
+    n = np.cross(b - a, c - a)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    radial = (a + b + c) / 3.0 - np.asarray(centre, dtype=float)
+    radial /= np.linalg.norm(radial, axis=1, keepdims=True)
+    cos = np.einsum("ij,ij->i", n, radial)
+    inner, outer = cos < -rim_cos, cos > rim_cos
+    art, bone = (inner, outer) if articular == "inner" else (outer, inner)
+    return (tet[art], local[art]), (tet[bone], local[bone])
+
+
+def _quadratic(mesh: TetMesh, centre=None) -> tuple[np.ndarray, np.ndarray]:
+    """Points and C3D10 connectivity of a linear tet mesh. Edges are straight, except, with
+    ``centre``, those whose two ends are equally far from it (to 1e-9 relative): their
+    midside node goes onto that sphere (the generic layers are spherical)."""
+    pairs = np.array([[0, 1], [1, 2], [2, 0], [0, 3], [1, 3], [2, 3]])
+    edges = mesh.tets[:, pairs].reshape(-1, 2)
+    key = np.sort(edges, axis=1)
+    unique, inverse = np.unique(key, axis=0, return_inverse=True)
+    mid = 0.5 * (mesh.points_m[unique[:, 0]] + mesh.points_m[unique[:, 1]])
+    if centre is not None:
+        c = np.asarray(centre, dtype=float)
+        ra = np.linalg.norm(mesh.points_m[unique[:, 0]] - c, axis=1)
+        rb = np.linalg.norm(mesh.points_m[unique[:, 1]] - c, axis=1)
+        on = np.abs(ra - rb) <= 1e-9 * ra
+        rel = mid[on] - c
+        mid[on] = c + rel * (ra[on] / np.linalg.norm(rel, axis=1))[:, None]
+    points = np.concatenate([mesh.points_m, mid])
+    conn = np.hstack([mesh.tets, len(mesh.points_m) + inverse.reshape(-1, 6)])
+    return points, conn
+
+
+# ccx numbering of the 6 nodes of each C3D10 face (S1..S4), in the order of _TET_FACES
+_FACE_NODES = np.array(
+    [[0, 1, 2, 4, 5, 6], [0, 3, 1, 7, 8, 4], [1, 3, 2, 8, 9, 5], [2, 3, 0, 9, 7, 6]]
+)
+assert _TET_FACES.shape == (4, 3)
+
+
+# --------------------------------------------------------------------------- input file
+
+
+def _lines(rows, fmt) -> str:
+    return "\n".join(fmt % tuple(r) for r in rows)
+
+
+def write_input(model: FEModel, load_n, path: Path) -> dict:
+    """Write the CalculiX input deck; return the node numbering used to read the results."""
+    centre = np.asarray(model.centre_m, dtype=float)
+    shift = np.asarray(model.start_translation_m, dtype=float)
+    curve = centre if model.spherical else None
+    cup_pts, cup_conn = _quadratic(model.cup, curve)
+    head_pts, head_conn = _quadratic(model.head, curve)
+    head_pts = head_pts + shift
+    n_cup = len(cup_pts)
+    pts = np.concatenate([cup_pts, head_pts]) * MM
+    node_id = np.arange(1, len(pts) + 1)
+    ref, rot = len(pts) + 1, len(pts) + 2
+    ground = [len(pts) + 3 + k for k in range(3)]
+    c_mm = (centre + shift) * MM
+    e_cup = np.arange(1, len(cup_conn) + 1)
+    e_head = len(cup_conn) + np.arange(1, len(head_conn) + 1)
+    cup_art, cup_bone = sort_boundary(model.cup, centre, articular="inner", rim_cos=model.rim_cos)
+    head_art, head_bone = sort_boundary(
+        model.head, centre, articular="outer", rim_cos=model.rim_cos
+    )
+    if len(cup_art[0]) == 0 or len(cup_bone[0]) == 0 or len(head_art[0]) == 0:
+        raise ValueError(
+            f"{model.name}: no articular or bone-side faces found about the head centre "
+            f"{centre.tolist()} m; do the layers surround it?"
+        )
+    cup_fixed = np.unique(cup_conn[cup_bone[0][:, None], _FACE_NODES[cup_bone[1]]])
+    if model.head_rigid:
+        head_rigid = np.arange(len(head_pts))
+    else:
+        head_rigid = np.unique(head_conn[head_bone[0][:, None], _FACE_NODES[head_bone[1]]])
+    load = np.asarray(load_n, dtype=float)
+    k_spring = model.spring_n_per_m / MM
+    ground_pts = c_mm + 10.0 * np.eye(3)
+    e_spring = e_head[-1] + 1 + np.arange(3)
+    deck = [
+        "*HEADING",
+        f"hipocp finite-element contact reference: {model.name}",
+        "*NODE, NSET=NALL",
+        _lines(np.column_stack([node_id, pts]), "%d, %.9g, %.9g, %.9g"),
+        "*NODE, NSET=NREF",
+        f"{ref}, {c_mm[0]:.9g}, {c_mm[1]:.9g}, {c_mm[2]:.9g}",
+        "*NODE, NSET=NROT",
+        f"{rot}, {c_mm[0]:.9g}, {c_mm[1]:.9g}, {c_mm[2]:.9g}",
+        "*NODE, NSET=NGROUND",
+        _lines([(g, *p) for g, p in zip(ground, ground_pts, strict=True)], "%d, %.9g, %.9g, %.9g"),
+        "*ELEMENT, TYPE=C3D10, ELSET=CUP",
+        _lines(np.column_stack([e_cup, cup_conn + 1]), "%d" + ", %d" * 10),
+        "*ELEMENT, TYPE=C3D10, ELSET=HEAD",
+        _lines(np.column_stack([e_head, head_conn + 1 + n_cup]), "%d" + ", %d" * 10),
+        "*ELEMENT, TYPE=SPRINGA, ELSET=SPRINGS",
+        _lines([(e, ref, g) for e, g in zip(e_spring, ground, strict=True)], "%d, %d, %d"),
+        "*SPRING, ELSET=SPRINGS",
+        "",
+        f"{k_spring:.9g}",
+        "*NSET, NSET=CUPBONE",
+        _lines((cup_fixed + 1).reshape(-1, 1), "%d"),
+        "*NSET, NSET=HEADRIGID",
+        _lines((head_rigid + 1 + n_cup).reshape(-1, 1), "%d"),
+        "*SURFACE, NAME=CUPART, TYPE=ELEMENT",
+        _lines([(e_cup[t], k + 1) for t, k in zip(*cup_art, strict=True)], "%d, S%d"),
+        "*SURFACE, NAME=HEADART, TYPE=ELEMENT",
+        _lines([(e_head[t], k + 1) for t, k in zip(*head_art, strict=True)], "%d, S%d"),
+        "*MATERIAL, NAME=CARTILAGE",
+        "*ELASTIC",
+        f"{model.modulus_pa / 1e6:.9g}, {model.poisson:.9g}",
+        "*SOLID SECTION, ELSET=CUP, MATERIAL=CARTILAGE",
+        "*SOLID SECTION, ELSET=HEAD, MATERIAL=CARTILAGE",
+        f"*RIGID BODY, NSET=HEADRIGID, REF NODE={ref}, ROT NODE={rot}",
+        "*SURFACE INTERACTION, NAME=FRICTIONLESS",
+        "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR",
+        f"{model.penalty / 1e6 / MM:.9g}",
+        "*CONTACT PAIR, INTERACTION=FRICTIONLESS, TYPE=SURFACE TO SURFACE",
+        "CUPART, HEADART",
+        "*BOUNDARY",
+        "CUPBONE, 1, 3",
+        "NROT, 1, 3",
+        "NGROUND, 1, 3",
+        "*STEP, INC=200",
+        "*STATIC",
+        "1.0, 1.0, 1e-4, 1.0",
+        "*CLOAD",
+        _lines([(ref, k + 1, -load[k]) for k in range(3)], "%d, %d, %.9g"),
+        "*NODE FILE, NSET=NALL",
+        "U",
+        "*NODE PRINT, NSET=NREF",
+        "U",
+        "*NODE PRINT, NSET=CUPBONE, TOTALS=ONLY",
+        "RF",
+        "*CONTACT FILE",
+        "CSTR",
+        "*END STEP",
+        "",
+    ]
+    path.write_text("\n".join(deck))
+    return {
+        "n_cup_nodes": n_cup,
+        "ref": ref,
+        "cup_points_mm": cup_pts * MM,
+        "cup_art_faces": cup_conn[cup_art[0][:, None], _FACE_NODES[cup_art[1]]],
+        "n_tets": len(cup_conn) + len(head_conn),
+        "n_nodes": len(pts),
+    }
+
+
+# --------------------------------------------------------------------------- results
+
+
+def read_frd_block(path: Path, name: str) -> dict[int, np.ndarray]:
+    """Nodal values of the last result block ``name`` (``DISP``, ``CONTACT``, ...) of an ASCII
+    ``.frd`` file: node number to its components."""
+    values: dict[int, np.ndarray] = {}
+    current = None
+    with open(path) as fh:
+        for line in fh:
+            if line.startswith(" -4"):
+                current = {} if line.split()[1] == name else None
+                if current is not None:
+                    values = current
+            elif current is not None and line.startswith(" -1"):
+                node = int(line[3:13])
+                rest = line[13:].rstrip("\n")
+                current[node] = np.array(
+                    [float(rest[i : i + 12]) for i in range(0, len(rest) - 11, 12)]
+                )
+            elif current is not None and line.startswith(" -3"):
+                current = None
+    return values
+
+
+def read_dat_last(dat: Path, heading: str) -> np.ndarray | None:
+    """The three values after the last block of a ``.dat`` file whose title starts with
+    ``heading`` (``"total force"``, ``"displacements"``); a leading node number is dropped."""
+    found = None
+    lines = dat.read_text().splitlines() if dat.is_file() else []
+    for i, line in enumerate(lines):
+        if line.strip().startswith(heading):
+            for row in lines[i + 1 : i + 4]:
+                parts = row.split()
+                if len(parts) in (3, 4):
+                    found = np.array([float(v) for v in parts[-3:]])
+                    break
+    return found
+
+
+def split_quadratic(faces6: np.ndarray) -> np.ndarray:
+    """The four linear sub-triangles of each 6-node triangle (corners, then the midside nodes
+    of edges 1-2, 2-3, 3-1, as CalculiX numbers them)."""
+    c0, c1, c2, m01, m12, m20 = faces6.T
+    return np.concatenate(
+        [
+            np.column_stack([c0, m01, m20]),
+            np.column_stack([m01, c1, m12]),
+            np.column_stack([m20, m12, c2]),
+            np.column_stack([m01, m12, m20]),
+        ]
+    )
+
+
+def surface_integrals(points: np.ndarray, faces: np.ndarray, p: np.ndarray) -> dict:
+    """Contact metrics of nodal pressures ``p`` (>= 0) on triangles ``faces``.
+
+    Load and centre of pressure integrate the linear interpolant of ``p``; the contact area is
+    the tributary area (a third of each adjacent triangle) of the nodes with ``p > 0``, which
+    puts the contact edge halfway between a loaded and an unloaded node; mean pressure is the
+    load over that area and peak pressure the largest nodal value.
+    """
+    x = points[faces]
+    a = 0.5 * np.linalg.norm(np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]), axis=1)
+    v = p[faces]
+    load = float((a * v.mean(axis=1)).sum())
+    # integral of a linear field times x over a triangle: A/12 (sum v + v_i) x_i
+    moment = ((a / 12.0)[:, None, None] * (v.sum(axis=1)[:, None] + v)[:, :, None] * x).sum(
+        axis=(0, 1)
+    )
+    tributary = np.bincount(faces.ravel(), weights=np.repeat(a / 3.0, 3), minlength=len(p))
+    area = float(tributary[p > 0].sum())
+    return {
+        "area": area,
+        "load": load,
+        "mean": load / area if area > 0 else 0.0,
+        "centre": moment / load if load > 0 else np.full(3, np.nan),
+        "peak": float(p[np.unique(faces)].max()) if len(faces) else 0.0,
+    }
+
+
+def loaded_area_m2(result: FEResult, threshold_pa: float = 0.0) -> float:
+    """Tributary area (m²) of the articular nodes whose pressure exceeds ``threshold_pa``."""
+    x = result.surface_points_m[result.surface_faces]
+    a = 0.5 * np.linalg.norm(np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]), axis=1)
+    tributary = np.bincount(
+        result.surface_faces.ravel(),
+        weights=np.repeat(a / 3.0, 3),
+        minlength=len(result.node_pressure_pa),
+    )
+    return float(tributary[result.node_pressure_pa > threshold_pa].sum())
+
+
+def solve_fe(
+    model: FEModel,
+    load_n,
+    *,
+    workdir: str | Path | None = None,
+    timeout_s: float = 3600.0,
+    keep: bool = False,
+    reuse: bool = False,
+) -> FEResult:
+    """Solve the contact under the hip contact force ``load_n`` (N, force of the cup on the
+    head, pelvis frame) with CalculiX.
+
+    Parameters
+    ----------
+    model : FEModel
+    load_n : 3 floats
+        Target contact force on the head.
+    workdir : path, optional
+        Folder for the input and result files (default: a temporary folder, removed unless
+        ``keep``).
+    timeout_s : float
+        Wall-time limit of the ``ccx`` run.
+    reuse : bool
+        With ``workdir``: when it already holds a finished run of the very same input deck,
+        read its results instead of solving again.
+
+    Raises
+    ------
+    RuntimeError
+        Without ``ccx``, or when it fails or does not converge (its last output lines quoted).
+    """
+    exe = ccx_available()
+    if exe is None:
+        raise RuntimeError(
+            "CalculiX (ccx) not found on PATH: install it (Debian: apt-get install calculix-ccx)"
+        )
+    load = np.asarray(load_n, dtype=float).reshape(3)
+    tmp = None
+    if workdir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="hipocp_fe_")
+        work = Path(tmp.name)
+    else:
+        work = Path(workdir)
+        work.mkdir(parents=True, exist_ok=True)
+    try:
+        job = work / "contact"
+        inp = job.with_suffix(".inp")
+        previous = inp.read_text() if reuse and inp.is_file() else None
+        numbering = write_input(model, load, inp)
+        done = work / "ccx.log"
+        if (
+            previous is not None
+            and previous == inp.read_text()
+            and done.is_file()
+            and "Job finished" in done.read_text()
+            and job.with_suffix(".frd").is_file()
+        ):
+            return _collect(model, load, job, numbering, float("nan"))
+        t0 = time.perf_counter()
+        run = subprocess.run(
+            [exe, "-i", job.name],
+            cwd=work,
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+            env={"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"},
+        )
+        elapsed = time.perf_counter() - t0
+        log = run.stdout + run.stderr
+        (work / "ccx.log").write_text(log)
+        if run.returncode != 0 or "*ERROR" in log or "Job finished" not in log:
+            tail = " | ".join(line.strip() for line in log.splitlines()[-6:] if line.strip())
+            raise RuntimeError(f"{model.name}: ccx failed (exit {run.returncode}): {tail}")
+        return _collect(model, load, job, numbering, elapsed)
+    finally:
+        if tmp is not None and not keep:
+            tmp.cleanup()
+
+
+def _collect(model: FEModel, load, job: Path, numbering: dict, elapsed: float) -> FEResult:
+    frd = job.with_suffix(".frd")
+    disp = read_frd_block(frd, "DISP")
+    contact = read_frd_block(frd, "CONTACT")
+    dat = job.with_suffix(".dat")
+    u_ref = read_dat_last(dat, "displacements")
+    if u_ref is None or not contact:
+        raise RuntimeError(f"{model.name}: no head displacement or contact block in {frd}")
+    u_ref = u_ref / MM
+    translation = np.asarray(model.start_translation_m, dtype=float) + u_ref
+    spring = model.spring_n_per_m * u_ref  # springs pull the head back by k u
+    force = load + spring  # contact on head = HCF + k u (load on head: -HCF - k u)
+    reaction = read_dat_last(dat, "total force")  # support on cup = cup on head
+    n_cup = numbering["n_cup_nodes"]
+    pts = numbering["cup_points_mm"] / MM + np.zeros((n_cup, 3))
+    cup_disp = np.zeros((n_cup, 3))
+    for node, val in disp.items():
+        if node <= n_cup:
+            cup_disp[node - 1] = val[:3] / MM
+    p = np.zeros(n_cup)
+    for node, val in contact.items():
+        if node <= n_cup and len(val) >= 4:
+            p[node - 1] = max(val[3], 0.0) * 1e6
+    tris = split_quadratic(numbering["cup_art_faces"])
+    used = np.unique(tris)
+    remap = np.full(n_cup, -1)
+    remap[used] = np.arange(len(used))
+    integ = surface_integrals(pts[used], remap[tris], p[used])
+    info = {
+        "spring_force_n": spring.tolist(),
+        "penalty_pa_per_m": model.penalty,
+        "contact_load_from_pressure_n": integ["load"],
+        "max_cup_displacement_mm": float(np.abs(cup_disp).max() * MM),
+    }
+    return FEResult(
+        load_n=load,
+        force_on_head_n=force,
+        reaction_n=reaction,
+        translation_m=translation,
+        surface_points_m=pts[used],
+        surface_faces=remap[tris],
+        node_pressure_pa=p[used],
+        peak_pressure_pa=integ["peak"],
+        mean_pressure_pa=integ["mean"],
+        contact_area_m2=integ["area"],
+        pressure_centre_m=integ["centre"],
+        n_tets=numbering["n_tets"],
+        n_nodes=numbering["n_nodes"],
+        wall_time_s=elapsed,
+        info=info,
+    )

@@ -1,0 +1,475 @@
+"""The reduced (elastic-foundation) contact against the finite-element reference.
+
+For a cartilage pair and a list of hip contact forces (the HCF of chosen stance instants):
+
+1. the reduced model finds the head translation whose contact force is the HCF
+   (:func:`reduced_at_force`, exact positive part of the law) and reports peak and mean pressure,
+   contact area (faces with positive penetration) and centre of pressure on the acetabular
+   articular faces;
+2. the FE reference (:func:`hipocp.contact.fe.solve_fe`) is solved for the same force;
+3. an optional effective-modulus factor of the reduced model (the elastic foundation has no
+   Poisson coupling between neighbouring springs; Abraham et al. 2013, J Biomech 46:1121) is
+   fitted on ONE instant of ONE geometry (:func:`fit_modulus_factor`: the factor whose reduced
+   peak pressure equals the FE peak there) and used unchanged everywhere else.
+
+The script ``problems/contact_vs_fe.py`` is the thin front end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.optimize import brentq, least_squares
+
+from hipocp.contact.foundation import Cartilage, contact_state
+
+#: The instants of the default stance compared (name: how it is picked from the HCF curve).
+INSTANT_NAMES = (
+    "heel_strike",
+    "loading_response",
+    "first_peak",
+    "mid_stance",
+    "late_mid_stance",
+    "second_peak",
+    "push_off",
+    "toe_off",
+)
+
+
+def stance_instants(hcf_magnitude_n) -> dict[str, int]:
+    """Indices of the eight compared instants on an HCF magnitude curve over stance.
+
+    Heel strike and toe-off are the first and last instants; the two peaks are the largest
+    values in the first and second halves; mid-stance is the smallest value between them;
+    loading response is halfway from heel strike to the first peak, late mid-stance halfway
+    from mid-stance to the second peak, and push-off halfway from the second peak to toe-off.
+    """
+    m = np.asarray(hcf_magnitude_n, dtype=float)
+    n = len(m)
+    if n < 8:
+        raise ValueError(f"need at least 8 instants over stance, got {n}")
+    half = n // 2
+    p1 = int(np.argmax(m[:half]))
+    p2 = half + int(np.argmax(m[half:]))
+    mid = p1 + int(np.argmin(m[p1 : p2 + 1]))
+    picks = {
+        "heel_strike": 0,
+        "loading_response": p1 // 2,
+        "first_peak": p1,
+        "mid_stance": mid,
+        "late_mid_stance": (mid + p2) // 2,
+        "second_peak": p2,
+        "push_off": (p2 + n - 1) // 2,
+        "toe_off": n - 1,
+    }
+    if len(set(picks.values())) < len(picks):
+        raise ValueError(f"the HCF curve gives coinciding instants {picks}; use more instants")
+    return picks
+
+
+@dataclass(frozen=True)
+class ContactMetrics:
+    """Peak and mean pressure (Pa), contact area (m²), centre of pressure (m, pelvis frame)
+    and head translation (m) of one contact solution."""
+
+    peak_pressure_pa: float
+    mean_pressure_pa: float
+    contact_area_m2: float
+    pressure_centre_m: np.ndarray
+    translation_m: np.ndarray
+    force_on_head_n: np.ndarray
+
+
+def reduced_at_force(cartilage: Cartilage, force_n, *, u0=None) -> ContactMetrics:
+    """Reduced-model contact carrying ``force_n`` (N, on the head): the translation solved
+    with the exact (non-smoothed) law, to 1e-9 of the force.
+
+    A first solve with the positive part smoothed over 10 µm (small enough that faces out of
+    contact add nothing that matters, wide enough that the solver does not stall on the flat
+    region of the exact law) starts the exact one.
+    """
+    target = np.asarray(force_n, dtype=float).reshape(3)
+    scale = max(np.linalg.norm(target), 1.0)
+
+    def residual(u_mm, smooth):
+        _, f, _ = contact_state(smooth, u_mm * 1e-3, smooth=smooth is not cartilage)
+        return (f - target) / scale
+
+    start = cartilage.translation_guess(target) if u0 is None else np.asarray(u0)
+    coarse = replace(cartilage, smoothing_m=1.0e-5)
+    sol = least_squares(residual, start * 1e3, args=(coarse,), xtol=1e-12, ftol=1e-12)
+    sol = least_squares(residual, sol.x, args=(cartilage,), xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    if not np.linalg.norm(sol.fun) < 1e-9:
+        raise RuntimeError(
+            f"{cartilage.name}: the reduced contact did not carry the force {target.tolist()} N "
+            f"(relative residual {np.linalg.norm(sol.fun):.2g})"
+        )
+    u = sol.x * 1e-3
+    p, force, _ = contact_state(cartilage, u, smooth=False)
+    area = cartilage.mesh.areas_m2
+    loaded = p > 0
+    a = float(area[loaded].sum())
+    load = float(p @ area)
+    centre = (p * area) @ cartilage.mesh.centroids_m / load
+    return ContactMetrics(
+        peak_pressure_pa=float(p.max()),
+        mean_pressure_pa=load / a,
+        contact_area_m2=a,
+        pressure_centre_m=centre,
+        translation_m=u,
+        force_on_head_n=force,
+    )
+
+
+def fe_metrics(result) -> ContactMetrics:
+    """The same metrics from a :class:`hipocp.contact.fe.FEResult`."""
+    return ContactMetrics(
+        peak_pressure_pa=result.peak_pressure_pa,
+        mean_pressure_pa=result.mean_pressure_pa,
+        contact_area_m2=result.contact_area_m2,
+        pressure_centre_m=result.pressure_centre_m,
+        translation_m=result.translation_m,
+        force_on_head_n=result.force_on_head_n,
+    )
+
+
+def with_modulus_factor(cartilage: Cartilage, factor: float) -> Cartilage:
+    """The cartilage with its Young's modulus scaled by ``factor`` (aggregate modulus too)."""
+    return replace(cartilage, modulus_pa=cartilage.modulus_pa * factor)
+
+
+def fit_modulus_factor(
+    cartilage: Cartilage, force_n, fe_peak_pressure_pa: float, *, bounds=(0.02, 5.0)
+) -> float:
+    """The one modulus factor whose reduced peak pressure under ``force_n`` equals the FE peak.
+
+    The reduced peak grows with the factor; the factor is bracketed by halving or doubling
+    from 1 (each solve started from the last translation) and then found by Brent's method.
+    Raises ``ValueError`` when no factor within ``bounds`` matches.
+    """
+    last = {"u": None}
+
+    def gap(log_factor):
+        c = with_modulus_factor(cartilage, float(np.exp(log_factor)))
+        m = reduced_at_force(c, force_n, u0=last["u"])
+        last["u"] = m.translation_m
+        return np.log(m.peak_pressure_pa / fe_peak_pressure_pa)
+
+    x, g = 0.0, gap(0.0)
+    step = -np.log(2.0) if g > 0 else np.log(2.0)  # too high a peak: softer
+    while True:
+        x_next = x + step
+        if not np.log(bounds[0]) - 1e-9 <= x_next <= np.log(bounds[1]) + 1e-9:
+            raise ValueError(
+                f"no modulus factor in {bounds} matches the FE peak pressure "
+                f"{fe_peak_pressure_pa / 1e6:.3g} MPa"
+            )
+        g_next = gap(x_next)
+        if g_next * g <= 0:
+            lo, hi = sorted((x, x_next))
+            break
+        x, g = x_next, g_next
+    return float(np.exp(brentq(gap, lo, hi, xtol=1e-7)))
+
+
+def compare_row(name: str, index: int, reduced: ContactMetrics, fe: ContactMetrics) -> dict:
+    """One table row: both models' metrics in reporting units and their differences."""
+    row = {"instant": name, "index": index}
+    for label, m in (("reduced", reduced), ("fe", fe)):
+        row[f"{label}_peak_pressure_mpa"] = m.peak_pressure_pa / 1e6
+        row[f"{label}_mean_pressure_mpa"] = m.mean_pressure_pa / 1e6
+        row[f"{label}_contact_area_mm2"] = m.contact_area_m2 * 1e6
+        for k, axis in enumerate("xyz"):
+            row[f"{label}_cop_{axis}_mm"] = m.pressure_centre_m[k] * 1e3
+        row[f"{label}_translation_mm"] = float(np.linalg.norm(m.translation_m) * 1e3)
+        row[f"{label}_force_n"] = float(np.linalg.norm(m.force_on_head_n))
+    for key in ("peak_pressure", "mean_pressure"):
+        row[f"{key}_err_pct"] = 100 * (row[f"reduced_{key}_mpa"] / row[f"fe_{key}_mpa"] - 1)
+    row["contact_area_err_pct"] = 100 * (
+        row["reduced_contact_area_mm2"] / row["fe_contact_area_mm2"] - 1
+    )
+    row["cop_err_mm"] = float(
+        np.linalg.norm(reduced.pressure_centre_m - fe.pressure_centre_m) * 1e3
+    )
+    return row
+
+
+def summarise(rows: list[dict], calibration: dict) -> dict:
+    """Largest absolute errors over the rows not used for calibration."""
+    valid = [r for r in rows if r["instant"] != calibration.get("instant")]
+
+    def worst(key):
+        return float(max(abs(r[key]) for r in valid)) if valid else float("nan")
+
+    return {
+        "peak_pressure_err_pct_max": worst("peak_pressure_err_pct"),
+        "mean_pressure_err_pct_max": worst("mean_pressure_err_pct"),
+        "contact_area_err_pct_max": worst("contact_area_err_pct"),
+        "cop_err_mm_max": worst("cop_err_mm"),
+        "validation_instants": [r["instant"] for r in valid],
+        "calibration": calibration,
+    }
+
+
+# --------------------------------------------------------------------------- the two pairs
+
+
+@dataclass(frozen=True)
+class Pair:
+    """A cartilage pair as both models see it: the reduced cartilage and the FE bodies."""
+
+    name: str
+    cartilage: Cartilage
+    cup: object
+    head: object
+    spherical: bool
+    description: str
+
+
+def generic_pair(
+    *,
+    head_radius_m: float = 0.025,
+    gap_m: float = 0.5e-3,
+    thickness_m: float = 4.0e-3,
+    modulus_pa: float = 12.0e6,
+    poisson: float = 0.49,
+    size_m: float = 3.0e-3,
+    n_faces: int = 2400,
+) -> Pair:
+    """The generic pair: a rigid spherical head of radius ``r`` in the lunate layer of
+    thickness ``h`` (the reduced model's combined thickness) whose articular face is the
+    sphere ``r + gap``; the reduced model's faces lie on that articular face with the radial
+    clearance ``gap``, so that both models see the same gap, thickness and material."""
+    from hipocp.contact.fe_mesh import generic_layers, tetrahedralise
+    from hipocp.generic.cartilage import lunate_surface
+
+    ac, fc = generic_layers(
+        head_radius_m=head_radius_m,
+        gap_m=gap_m,
+        acetabular_thickness_m=thickness_m,
+        femoral_thickness_m=1.0e-3,
+        size_m=size_m,
+    )
+    cartilage = Cartilage(
+        mesh=lunate_surface(head_radius_m=head_radius_m, thickness_m=gap_m, n_faces=n_faces),
+        head_radius_m=head_radius_m,
+        thickness_m=thickness_m,
+        modulus_pa=modulus_pa,
+        poisson=poisson,
+        clearance_m=gap_m,
+        name="generic pair",
+    )
+    return Pair(
+        name="generic",
+        cartilage=cartilage,
+        cup=tetrahedralise(ac, source="generic acetabular layer"),
+        head=tetrahedralise(fc, source="generic femoral head"),
+        spherical=True,
+        description=(
+            f"rigid sphere r = {head_radius_m * 1e3:g} mm in a lunate layer "
+            f"{thickness_m * 1e3:g} mm thick, radial gap {gap_m * 1e3:g} mm, "
+            f"E = {modulus_pa / 1e6:g} MPa, nu = {poisson:g}; FE element size {size_m * 1e3:g} mm"
+        ),
+    )
+
+
+def file_pair(
+    cartilage_path,
+    femoral_path,
+    *,
+    size_m: float | None = None,
+    modulus_pa: float = 12.0e6,
+    poisson: float = 0.49,
+    frame="LPS",
+    units: str = "mm",
+) -> Pair:
+    """A segmented pair: the acetabular layer elastic (tetrahedralised from its closed
+    surface), the femoral articular face rigid (a 1 mm shell behind the part of it within
+    5 mm of the acetabular articular face). The reduced model
+    gets the same: the measured acetabular layer thickness and, as radial clearance, the
+    measured mean gap between the two articular faces (both from
+    :func:`hipocp.contact.surfaces.load_cartilage`; the femoral layer's own compliance is in
+    neither model)."""
+    from hipocp.contact.fe_mesh import extrude_sheet, tetrahedralise
+    from hipocp.contact.foundation import SurfaceMesh
+    from hipocp.contact.surfaces import load_cartilage, read_surface
+
+    imp = load_cartilage(cartilage_path, head_path=femoral_path, frame=frame, units=units)
+    measured = imp.layer_thickness_m
+    thickness, gap = measured["acetabular"], max(measured["gap"], 0.0)
+    cartilage = replace(
+        imp.cartilage,
+        thickness_m=thickness,
+        clearance_m=gap,
+        modulus_pa=modulus_pa,
+        poisson=poisson,
+    )
+    centre = imp.head_fit[0]
+    rot = imp.rotation
+    hjc = np.asarray(cartilage.head_centre_m)
+
+    def register(points):
+        return (points - centre) @ rot.T + hjc
+
+    layer = read_surface(cartilage_path, units=units)
+    faces = layer.faces if np.linalg.det(rot) > 0 else layer.faces[:, ::-1]
+    ac = SurfaceMesh(points_m=register(layer.points_m), faces=faces)
+    sheet = _near(imp.femoral_split.surface, imp.split.surface, margin_m=5.0e-3)
+    outer = register(sheet.points_m)
+    inner = hjc + (outer - hjc) * (1 - 1.0e-3 / np.linalg.norm(outer - hjc, axis=1))[:, None]
+    fc = extrude_sheet(sheet.faces, inner, outer)
+    return Pair(
+        name=str(cartilage_path),
+        cartilage=cartilage,
+        cup=tetrahedralise(ac, size_m=size_m, source=str(cartilage_path)),
+        head=tetrahedralise(fc, source=f"{femoral_path} (articular face)"),
+        spherical=False,
+        description=(
+            f"acetabular layer {cartilage_path} elastic ({thickness * 1e3:.2f} mm measured), "
+            f"femoral articular face {femoral_path} rigid; reduced clearance {gap * 1e3:.3f} mm "
+            f"(measured mean gap), E = {modulus_pa / 1e6:g} MPa, nu = {poisson:g}"
+        ),
+    )
+
+
+def _near(sheet, other, *, margin_m: float):
+    """The faces of ``sheet`` within ``margin_m`` of the vertices of ``other`` (the part of the
+    femoral face that can meet the cup), re-indexed."""
+    from scipy.spatial import cKDTree
+
+    from hipocp.contact.foundation import SurfaceMesh
+
+    dist, _ = cKDTree(other.points_m).query(sheet.centroids_m)
+    keep = dist <= margin_m
+    used, faces = np.unique(sheet.faces[keep], return_inverse=True)
+    return SurfaceMesh(points_m=sheet.points_m[used], faces=faces.reshape(-1, 3))
+
+
+def fe_model(pair: Pair, start_translation_m):
+    """The FE model of ``pair`` with the head started at ``start_translation_m``."""
+    from hipocp.contact.fe import FEModel
+
+    c = pair.cartilage
+    return FEModel(
+        cup=pair.cup,
+        head=pair.head,
+        centre_m=c.head_centre_m,
+        modulus_pa=c.modulus_pa,
+        poisson=c.poisson,
+        head_rigid=True,
+        penalty_thickness_m=c.thickness_m,
+        start_translation_m=tuple(float(v) for v in start_translation_m),
+        spherical=pair.spherical,
+        name=pair.name,
+    )
+
+
+def compare_stance(
+    pair: Pair,
+    hcf_n,
+    instants: dict[str, int],
+    *,
+    calibrate_on: str | None = "first_peak",
+    modulus_factor: float | None = None,
+    workdir=None,
+    log=print,
+) -> tuple[list[dict], dict, dict]:
+    """Both models at the HCF of each named instant; returns the table rows, the summary and
+    the FE results by instant name. FE runs are kept in ``workdir/<instant>`` (when given)
+    and reused when the input deck is unchanged.
+
+    With ``modulus_factor`` given, it is used as is (fitted elsewhere; every instant is a
+    validation instant). Otherwise, with ``calibrate_on`` an instant name, the factor is fitted
+    there (:func:`fit_modulus_factor`) and that instant is left out of the summary; with
+    neither, the reduced model runs with the stated modulus (factor 1).
+    """
+    from pathlib import Path
+
+    from hipocp.contact.fe import solve_fe
+
+    hcf_n = np.asarray(hcf_n, dtype=float)
+    fe_results, order = {}, list(instants)
+    calibration = {"modulus_factor": 1.0, "instant": None, "geometry": None}
+    if modulus_factor is not None:
+        calibration |= {"modulus_factor": float(modulus_factor), "source": "given"}
+    elif calibrate_on is not None:
+        if calibrate_on not in instants:
+            raise ValueError(f"calibration instant {calibrate_on!r} not in {order}")
+        order.remove(calibrate_on)
+        order.insert(0, calibrate_on)
+
+    def run_fe(name):
+        # the start only: the stated modulus, so that the FE input does not depend on the
+        # calibration and finished runs in ``workdir`` are reused
+        start = reduced_at_force(pair.cartilage, hcf_n[instants[name]]).translation_m
+        work = None if workdir is None else Path(workdir) / name
+        res = solve_fe(
+            fe_model(pair, start), hcf_n[instants[name]], workdir=work, reuse=work is not None
+        )
+        log(
+            f"{pair.name} {name}: FE peak {res.peak_pressure_pa / 1e6:.2f} MPa, area "
+            f"{res.contact_area_m2 * 1e6:.0f} mm2 ({res.wall_time_s:.0f} s)"
+        )
+        return res
+
+    for name in order:
+        fe_results[name] = run_fe(name)
+        if name == calibrate_on and modulus_factor is None:
+            factor = fit_modulus_factor(
+                pair.cartilage, hcf_n[instants[name]], fe_results[name].peak_pressure_pa
+            )
+            calibration |= {
+                "modulus_factor": factor,
+                "instant": name,
+                "geometry": pair.name,
+                "fitted_to": "FE peak pressure",
+            }
+    cart = with_modulus_factor(pair.cartilage, calibration["modulus_factor"])
+    rows = []
+    for name, k in instants.items():
+        reduced = reduced_at_force(cart, hcf_n[k])
+        rows.append(compare_row(name, k, reduced, fe_metrics(fe_results[name])))
+    summary = summarise(rows, calibration)
+    summary["pair"] = pair.description
+    return rows, summary, fe_results
+
+
+def write_comparison(rows: list[dict], summary: dict, out) -> None:
+    """``contact_vs_fe.csv`` and ``summary.json`` in ``out``, each written to a temporary
+    name and renamed, so that a folder never holds a partial table."""
+    import csv
+    import json
+    import os
+    from pathlib import Path
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    table, tmp = out / "contact_vs_fe.csv", out / ".contact_vs_fe.csv.part"
+    with open(tmp, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        for row in rows:
+            writer.writerow(
+                {k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()}
+            )
+    os.replace(tmp, table)
+    tmp = out / ".summary.json.part"
+    tmp.write_text(json.dumps(summary, indent=2) + "\n")
+    os.replace(tmp, out / "summary.json")
+
+
+def stance_hcf(cartilage: Cartilage | None = None, *, n_instants: int = 101):
+    """HCF (N, pelvis frame) of the default stance solved coupled, with ``cartilage`` in
+    place of the generic one when given; refuses a stance with failed instants."""
+    from hipocp.problem import default_problem
+    from hipocp.solve import solve
+
+    problem = default_problem(n_instants=n_instants)
+    if cartilage is not None:
+        problem = problem.with_cartilage(cartilage)
+    res = solve(problem, progress=False)
+    if not np.all(res.solved):
+        bad = np.flatnonzero(~np.asarray(res.solved))
+        raise RuntimeError(f"the default stance failed at instants {bad.tolist()}")
+    return res.hcf_pelvis_n

@@ -1,0 +1,170 @@
+"""The finite-element contact reference: meshes, result reading, metrics, the closed-form
+check (needs gmsh and CalculiX) and the comparison's bookkeeping."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from hipocp.contact.fe import split_quadratic, surface_integrals
+from hipocp.contact.fe_compare import (
+    ContactMetrics,
+    compare_row,
+    fit_modulus_factor,
+    reduced_at_force,
+    stance_instants,
+    summarise,
+    with_modulus_factor,
+    write_comparison,
+)
+from hipocp.contact.foundation import Cartilage
+from hipocp.generic.cartilage import lunate_surface
+
+gmsh = pytest.importorskip("gmsh", reason="gmsh not installed (pip install -e '.[fe]')")
+needs_ccx = pytest.mark.skipif(
+    shutil.which("ccx") is None,
+    reason="CalculiX (ccx) not on PATH (Debian: apt-get install calculix-ccx)",
+)
+
+from hipocp.contact.fe_mesh import (  # noqa: E402  (after the gmsh check)
+    flat_layer,
+    generic_layers,
+    tetrahedralise,
+)
+
+
+def test_tetrahedralised_layers_fill_their_volume():
+    h, radius = 1.0e-3, 5.0e-3
+    mesh = tetrahedralise(flat_layer(radius_m=radius, thickness_m=h, size_m=0.8e-3))
+    assert np.all(mesh.volumes_m3 > 0)
+    # the disc is a polygon of rings: its area is within 1 % of the circle's
+    assert mesh.volumes_m3.sum() == pytest.approx(np.pi * radius**2 * h, rel=0.01)
+    ac, _ = generic_layers(size_m=3e-3, fossa=False, coverage_deg=90.0)
+    shell = tetrahedralise(ac)
+    r0, r1 = 0.0255, 0.0275
+    hemisphere = 2.0 * np.pi / 3.0 * (r1**3 - r0**3)
+    assert shell.volumes_m3.sum() == pytest.approx(hemisphere, rel=0.02)
+
+
+def test_too_thin_layer_is_refused_with_its_name():
+    thin = flat_layer(radius_m=5e-3, thickness_m=1e-6, size_m=1e-3)
+    with pytest.raises(ValueError, match="thin layer.*too thin"):
+        tetrahedralise(thin, source="thin layer")
+
+
+def test_open_surface_is_refused():
+    sheet = lunate_surface(n_faces=200)
+    with pytest.raises(ValueError, match="cup sheet: the layer surface is not closed"):
+        tetrahedralise(sheet, source="cup sheet")
+
+
+def test_surface_integrals_of_a_linear_field_are_exact():
+    # unit square in z = 0, two triangles, p = 1 + x: load 1.5, centre x = (1/2 + 1/3)/1.5
+    pts = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
+    faces = np.array([[0, 1, 2], [0, 2, 3]])
+    out = surface_integrals(pts, faces, 1.0 + pts[:, 0])
+    assert out["load"] == pytest.approx(1.5)
+    assert out["centre"][0] == pytest.approx((0.5 + 1.0 / 3.0) / 1.5)
+    assert out["centre"][1] == pytest.approx(0.5)
+    assert out["area"] == pytest.approx(1.0)
+    assert out["peak"] == 2.0
+    # the four sub-triangles of a 6-node triangle tile it
+    six = np.array([[0, 1, 2, 3, 4, 5]])
+    corners = np.array([[0.0, 0, 0], [2, 0, 0], [0, 2, 0]])
+    mids = 0.5 * (corners + corners[[1, 2, 0]])
+    sub = split_quadratic(six)
+    x = np.concatenate([corners, mids])[sub]
+    area = 0.5 * np.linalg.norm(np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]), axis=1)
+    assert area == pytest.approx([0.5] * 4)
+
+
+def test_stance_instants_pick_the_peaks_and_the_valley():
+    t = np.linspace(0, 1, 101)
+    curve = np.exp(-(((t - 0.2) / 0.1) ** 2)) + 0.9 * np.exp(-(((t - 0.75) / 0.1) ** 2)) + 0.3
+    picks = stance_instants(curve)
+    assert picks["heel_strike"] == 0 and picks["toe_off"] == 100
+    assert picks["first_peak"] == 20 and picks["second_peak"] == 75
+    assert 40 <= picks["mid_stance"] <= 55
+    assert len(set(picks.values())) == 8
+    with pytest.raises(ValueError, match="at least 8"):
+        stance_instants(curve[:5])
+
+
+@pytest.fixture(scope="module")
+def generic_reduced() -> Cartilage:
+    return Cartilage(
+        mesh=lunate_surface(thickness_m=0.5e-3, n_faces=1200),
+        thickness_m=4e-3,
+        modulus_pa=12e6,
+        poisson=0.49,
+        clearance_m=0.5e-3,
+    )
+
+
+def test_reduced_contact_carries_the_force_and_a_fitted_factor_is_recovered(generic_reduced):
+    force = np.array([600.0, -2200.0, 350.0])
+    m = reduced_at_force(generic_reduced, force)
+    assert m.force_on_head_n == pytest.approx(force, rel=1e-8)
+    # the reduced peak of a 0.3 times softer cartilage, taken as the "FE" peak: the fit finds 0.3
+    soft = reduced_at_force(with_modulus_factor(generic_reduced, 0.3), force).peak_pressure_pa
+    assert fit_modulus_factor(generic_reduced, force, soft) == pytest.approx(0.3, rel=1e-4)
+    with pytest.raises(ValueError, match="no modulus factor"):
+        fit_modulus_factor(generic_reduced, force, 1e3 * m.peak_pressure_pa)
+
+
+def test_comparison_table_and_summary_leave_the_calibration_instant_out(tmp_path):
+    def metrics(peak, area, x):
+        return ContactMetrics(
+            peak * 1e6,
+            peak * 5e5,
+            area * 1e-6,
+            np.array([x, 0, 0]) * 1e-3,
+            np.zeros(3),
+            np.array([0, 0, 1000.0]),
+        )
+
+    rows = [
+        compare_row("first_peak", 17, metrics(5.0, 800, 1.0), metrics(5.0, 1000, 0.0)),
+        compare_row("mid_stance", 36, metrics(4.4, 900, 2.0), metrics(4.0, 1000, 0.5)),
+    ]
+    assert rows[1]["peak_pressure_err_pct"] == pytest.approx(10.0)
+    assert rows[1]["contact_area_err_pct"] == pytest.approx(-10.0)
+    assert rows[1]["cop_err_mm"] == pytest.approx(1.5)
+    summary = summarise(rows, {"modulus_factor": 0.5, "instant": "first_peak"})
+    assert summary["validation_instants"] == ["mid_stance"]
+    assert summary["contact_area_err_pct_max"] == pytest.approx(10.0)
+    write_comparison(rows, summary, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["contact_vs_fe.csv", "summary.json"]
+    assert json.loads((tmp_path / "summary.json").read_text())["cop_err_mm_max"] == 1.5
+    lines = (tmp_path / "contact_vs_fe.csv").read_text().splitlines()
+    assert len(lines) == 3 and lines[0].startswith("instant,index,reduced_peak_pressure_mpa")
+
+
+def test_script_refuses_a_femoral_layer_alone(tmp_path):
+    from problems.contact_vs_fe import main
+
+    with pytest.raises(SystemExit, match="needs --cartilage"):
+        main(["--out", str(tmp_path), "--femoral-cartilage", "fc.stl"])
+    assert not any(tmp_path.iterdir())
+
+
+@needs_ccx
+def test_thin_bonded_layer_matches_the_closed_form():
+    from hipocp.contact.fe import loaded_area_m2
+    from hipocp.contact.fe_verify import thin_layer_case
+
+    result, closed = thin_layer_case(size_m=1.0e-3)
+    # force balance: the load, the fixed side's reaction and the integrated pressure
+    assert result.reaction_n == pytest.approx(result.force_on_head_n, rel=1e-4, abs=1e-3)
+    assert result.info["contact_load_from_pressure_n"] == pytest.approx(200.0, rel=0.03)
+    # thin-layer theory neglects terms of order (h/a)^2 ~ 1.5 % here
+    assert -result.translation_m[2] == pytest.approx(closed["approach_m"], rel=0.03)
+    assert result.peak_pressure_pa == pytest.approx(closed["peak_pressure_pa"], rel=0.03)
+    # where p > 10 % of the peak the foundation gives 0.9 of its contact area; the low tail
+    # beyond (shear spreads it over about one thickness) is what the closed form lacks
+    a10 = loaded_area_m2(result, 0.1 * closed["peak_pressure_pa"])
+    assert a10 == pytest.approx(0.9 * closed["contact_area_m2"], rel=0.05)
+    assert np.linalg.norm(result.pressure_centre_m[:2]) < 0.05e-3
