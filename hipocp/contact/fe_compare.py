@@ -71,7 +71,9 @@ def stance_instants(hcf_magnitude_n) -> dict[str, int]:
 @dataclass(frozen=True)
 class ContactMetrics:
     """Peak and mean pressure (Pa), contact area (m²), centre of pressure (m, pelvis frame)
-    and head translation (m) of one contact solution."""
+    and head translation (m) of one contact solution; ``area_p10_m2`` is the area where the
+    pressure exceeds a tenth of the peak (less sensitive than the contact area to the
+    low-pressure edge of the FE field)."""
 
     peak_pressure_pa: float
     mean_pressure_pa: float
@@ -79,6 +81,7 @@ class ContactMetrics:
     pressure_centre_m: np.ndarray
     translation_m: np.ndarray
     force_on_head_n: np.ndarray
+    area_p10_m2: float = float("nan")
 
 
 def reduced_at_force(cartilage: Cartilage, force_n, *, u0=None) -> ContactMetrics:
@@ -119,11 +122,14 @@ def reduced_at_force(cartilage: Cartilage, force_n, *, u0=None) -> ContactMetric
         pressure_centre_m=centre,
         translation_m=u,
         force_on_head_n=force,
+        area_p10_m2=float(area[p > 0.1 * p.max()].sum()),
     )
 
 
 def fe_metrics(result) -> ContactMetrics:
     """The same metrics from a :class:`hipocp.contact.fe.FEResult`."""
+    from hipocp.contact.fe import loaded_area_m2
+
     return ContactMetrics(
         peak_pressure_pa=result.peak_pressure_pa,
         mean_pressure_pa=result.mean_pressure_pa,
@@ -131,6 +137,7 @@ def fe_metrics(result) -> ContactMetrics:
         pressure_centre_m=result.pressure_centre_m,
         translation_m=result.translation_m,
         force_on_head_n=result.force_on_head_n,
+        area_p10_m2=loaded_area_m2(result, 0.1 * result.peak_pressure_pa),
     )
 
 
@@ -180,6 +187,7 @@ def compare_row(name: str, index: int, reduced: ContactMetrics, fe: ContactMetri
         row[f"{label}_peak_pressure_mpa"] = m.peak_pressure_pa / 1e6
         row[f"{label}_mean_pressure_mpa"] = m.mean_pressure_pa / 1e6
         row[f"{label}_contact_area_mm2"] = m.contact_area_m2 * 1e6
+        row[f"{label}_area_p10_mm2"] = m.area_p10_m2 * 1e6
         for k, axis in enumerate("xyz"):
             row[f"{label}_cop_{axis}_mm"] = m.pressure_centre_m[k] * 1e3
         row[f"{label}_translation_mm"] = float(np.linalg.norm(m.translation_m) * 1e3)
@@ -189,6 +197,7 @@ def compare_row(name: str, index: int, reduced: ContactMetrics, fe: ContactMetri
     row["contact_area_err_pct"] = 100 * (
         row["reduced_contact_area_mm2"] / row["fe_contact_area_mm2"] - 1
     )
+    row["area_p10_err_pct"] = 100 * (row["reduced_area_p10_mm2"] / row["fe_area_p10_mm2"] - 1)
     row["cop_err_mm"] = float(
         np.linalg.norm(reduced.pressure_centre_m - fe.pressure_centre_m) * 1e3
     )
@@ -206,6 +215,7 @@ def summarise(rows: list[dict], calibration: dict) -> dict:
         "peak_pressure_err_pct_max": worst("peak_pressure_err_pct"),
         "mean_pressure_err_pct_max": worst("mean_pressure_err_pct"),
         "contact_area_err_pct_max": worst("contact_area_err_pct"),
+        "area_p10_err_pct_max": worst("area_p10_err_pct"),
         "cop_err_mm_max": worst("cop_err_mm"),
         "validation_instants": [r["instant"] for r in valid],
         "calibration": calibration,
@@ -225,6 +235,7 @@ class Pair:
     head: object
     spherical: bool
     description: str
+    head_surface: object = None
 
 
 def generic_pair(
@@ -325,6 +336,7 @@ def file_pair(
         cup=tetrahedralise(ac, size_m=size_m, source=str(cartilage_path)),
         head=tetrahedralise(fc, source=f"{femoral_path} (articular face)"),
         spherical=False,
+        head_surface=SurfaceMesh(points_m=outer, faces=sheet.faces),
         description=(
             f"acetabular layer {cartilage_path} elastic ({thickness * 1e3:.2f} mm measured), "
             f"femoral articular face {femoral_path} rigid; reduced clearance {gap * 1e3:.3f} mm "
@@ -344,6 +356,37 @@ def _near(sheet, other, *, margin_m: float):
     keep = dist <= margin_m
     used, faces = np.unique(sheet.faces[keep], return_inverse=True)
     return SurfaceMesh(points_m=sheet.points_m[used], faces=faces.reshape(-1, 3))
+
+
+def first_contact_m(pair: Pair, direction) -> float:
+    """How far the head moves along the unit ``direction`` before its articular face first
+    touches the acetabular one (the gap along the rays from the head centre through the
+    acetabular faces, over their cosine with the direction). For the generic pair it is the
+    radial gap; for a segmented pair it is measured on the FE surfaces, whose real,
+    non-uniform gap the reduced model replaces by a uniform clearance."""
+    from hipocp.contact.checks import radial_hits
+
+    c = pair.cartilage
+    if pair.head_surface is None:
+        return c.clearance_m
+    centre = np.asarray(c.head_centre_m, dtype=float)
+    rel = c.mesh.centroids_m - centre
+    dist = np.linalg.norm(rel, axis=1)
+    rays = rel / dist[:, None]
+    gap = dist - radial_hits(pair.head_surface, centre, rays)
+    cos = rays @ np.asarray(direction, dtype=float)
+    ok = np.isfinite(gap) & (cos > 0.2)
+    return float(max(np.min(gap[ok] / cos[ok]), 0.0)) if ok.any() else c.clearance_m
+
+
+def fe_start(pair: Pair, force_n) -> np.ndarray:
+    """Start of the FE head translation: the reduced model's translation under ``force_n``
+    (stated modulus), shifted along the load by the difference between the FE surfaces' first
+    contact and the reduced clearance, so that the FE starts about as far into contact as the
+    reduced model ends (a start only: the FE equilibrium does not depend on it)."""
+    u = reduced_at_force(pair.cartilage, force_n).translation_m
+    e = -np.asarray(force_n, dtype=float) / np.linalg.norm(force_n)
+    return u - e * (pair.cartilage.clearance_m - first_contact_m(pair, e))
 
 
 def fe_model(pair: Pair, start_translation_m):
@@ -402,7 +445,7 @@ def compare_stance(
     def run_fe(name):
         # the start only: the stated modulus, so that the FE input does not depend on the
         # calibration and finished runs in ``workdir`` are reused
-        start = reduced_at_force(pair.cartilage, hcf_n[instants[name]]).translation_m
+        start = fe_start(pair, hcf_n[instants[name]])
         work = None if workdir is None else Path(workdir) / name
         res = solve_fe(
             fe_model(pair, start), hcf_n[instants[name]], workdir=work, reuse=work is not None
