@@ -55,6 +55,8 @@ def _cylinder(name="cyl", quadrant="all", translation="0 1 0", kind="WrapCylinde
     dims = "<radius>0.05</radius><length>1</length>"
     if kind == "WrapEllipsoid":
         dims = "<dimensions>0.05 0.05 0.05</dimensions>"
+    elif kind == "WrapSphere":
+        dims = "<radius>0.05</radius>"
     return (
         f'<{kind} name="{name}"><xyz_body_rotation>0 0 0</xyz_body_rotation>'
         f"<translation>{translation}</translation><active>true</active>"
@@ -148,6 +150,55 @@ def test_cylinder_on_the_hinge_axis_by_hand(tmp_path):
     np.testing.assert_allclose(np.abs(geo.moment_arms_m[wrapped, 0, 0]), R, rtol=1e-9)
     nodes = geo.nodes["m"]
     assert (nodes.n[wrapped] == 4).all() and (nodes.n[~wrapped] == 2).all()
+
+
+def test_sphere_on_the_hinge_by_hand(tmp_path):
+    """A sphere centred on the hinge: in the plane of the path the same circle as the
+    cylinder's cross-section; the segment wraps only where it passes through the sphere."""
+    model = _wrap_model(tmp_path, ground_wraps=_cylinder(kind="WrapSphere"))
+    q = np.linspace(-0.6, 0.6, 121)
+    geo = path_geometry(model, {"q": q}, ["m"], ["q"])
+    expected = [_closed_form(v) for v in q]
+    wrapped = np.array([w for _, w in expected])
+    np.testing.assert_allclose(geo.lengths_m[:, 0], [e for e, _ in expected], atol=1e-12)
+    np.testing.assert_allclose(np.abs(geo.moment_arms_m[wrapped, 0, 0]), R, rtol=1e-9)
+
+
+def test_sphere_great_circle_out_of_plane(tmp_path):
+    """Ends off the hinge plane: the path over the sphere is the great circle through the
+    plane of the ends and the centre; its length equals the planar formula in that plane."""
+    # the insertion at (0.3, -0.25, -0.12) from the hinge at q = 0
+    points = _point("o", "/ground", "-0.3 1.2 0.1") + _point("i", "/bodyset/link", "0.3 0.25 -0.12")
+    text = _document(
+        _body("link"),
+        _pin("pin", "q", "/ground", "/bodyset/link", "0 1 0", "0 0.5 0"),
+        _muscle(points, _pathwrap()),
+        ground_wraps=_cylinder(kind="WrapSphere"),
+    )
+    path = tmp_path / "sphere.osim"
+    path.write_text(text)
+    model = read_osim(path)
+    q = np.linspace(-0.4, 0.4, 41)
+    geo = path_geometry(model, {"q": q}, ["m"], ["q"])
+    o = np.array([-0.3, 0.2, 0.1])
+    for k, v in enumerate(q):
+        c, s = math.cos(v), math.sin(v)
+        i = np.array([c * 0.3 + s * 0.25, s * 0.3 - c * 0.25, -0.12])
+        d = i - o
+        t = np.clip(-(o @ d) / (d @ d), 0, 1)
+        if np.linalg.norm(o + t * d) >= R:
+            expected = np.linalg.norm(d)
+        else:
+            do, di = np.linalg.norm(o), np.linalg.norm(i)
+            arc = math.acos(o @ i / (do * di)) - math.acos(R / do) - math.acos(R / di)
+            expected = math.sqrt(do**2 - R**2) + math.sqrt(di**2 - R**2) + R * arc
+        assert geo.lengths_m[k, 0] == pytest.approx(expected, abs=1e-12)
+    n = geo.nodes["m"].n
+    assert (n == 4).any() and (n == 2).any()  # wrapped and straight both occur
+    h = 1e-6
+    lp = path_geometry(model, {"q": q + h}, ["m"]).lengths_m[:, 0]
+    lm = path_geometry(model, {"q": q - h}, ["m"]).lengths_m[:, 0]
+    np.testing.assert_allclose(geo.moment_arms_m[:, 0, 0], -(lp - lm) / (2 * h), atol=1e-7)
 
 
 def test_moment_arm_is_the_length_derivative_and_smooth_at_engagement(tmp_path):
@@ -280,7 +331,7 @@ def test_point_inside_the_cylinder_warns_and_stays_straight(tmp_path, caplog):
     with caplog.at_level(logging.WARNING, logger="hipocp"):
         geo = path_geometry(model, {"q": np.zeros(2)}, ["m"])
     assert any(
-        "muscle m: path point o lies inside wrap cylinder cyl in 2 of 2 frames" in r.getMessage()
+        "muscle m: path point o lies inside WrapCylinder cyl in 2 of 2 frames" in r.getMessage()
         for r in caplog.records
     )
     assert geo.lengths_m[0, 0] == pytest.approx(_closed_form(0.0)[0], abs=1e-12)

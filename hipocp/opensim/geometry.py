@@ -782,26 +782,27 @@ def _length_rate(path: _Path, nodes: Nodes, motion: CoordinateMotion, q) -> np.n
 
 
 def _warn_inside(model, path: _Path, nodes: Nodes, frames, f: int) -> None:
-    """Warn when a path point lies inside a wrap cylinder (OpenSim then leaves the segment
-    straight: its ``insideRadius`` result), naming the muscle, point, wrap and frame count."""
+    """Warn when a path point lies inside a wrap cylinder or sphere (OpenSim then leaves the
+    segment straight: its ``insideRadius`` result), naming the muscle, point, wrap and frame
+    count."""
     for k, obj in enumerate(path.wraps):
-        if obj.kind != "WrapCylinder":
-            continue
         rot, origin = frames[obj.name]
         r = float(obj.dimensions["radius"][0])
         for j, pt in enumerate(path.muscle.path):
             sel = nodes.point == j
             x = np.sum(np.where(sel[..., None], nodes.x, 0.0), axis=1)
             local = np.einsum("bji,bj->bi", rot, x - origin)
-            inside = sel.any(axis=1) & (local[:, 0] ** 2 + local[:, 1] ** 2 < r * r)
+            axes = 2 if obj.kind == "WrapCylinder" else 3  # radial distance, or from the centre
+            inside = sel.any(axis=1) & (np.sum(local[:, :axes] ** 2, axis=1) < r * r)
             lo, hi = path.ranges[k]
             if inside.any() and lo <= j <= hi:
                 log.warning(
-                    "%s: muscle %s: path point %s lies inside wrap cylinder %s in %d of %d "
+                    "%s: muscle %s: path point %s lies inside %s %s in %d of %d "
                     "frames; as in OpenSim, its segments do not wrap there (straight line)",
                     model.path,
                     path.muscle.name,
                     pt.name,
+                    obj.kind,
                     obj.name,
                     int(inside.sum()),
                     f,

@@ -25,8 +25,15 @@ The wrapped segment is the geodesic: straight tangents and a helix
 plane through the two ends and an apex, refined to within 0.1 degree of tangency when a path has
 more than one wrap); the geodesic is what those iterations converge to.
 
-``WrapEllipsoid``, ``WrapSphere`` and ``WrapTorus`` are refused by
-:func:`check_supported` with an error naming the muscle and the wrap object.
+``WrapSphere`` follows ``WrapSphere::wrapLine``: an end inside the sphere gives no wrap; the
+segment wraps only when it passes through the sphere (both intersections of its line strictly
+between its ends), over the great circle in the plane of its ends and the centre (the shortest
+path over a sphere), the shorter way round; with a quadrant, the way whose arc passes on the
+active side (OpenSim reaches it through its tangent-point flips), and a segment with an end on
+the active side that cuts the sphere must wrap.
+
+``WrapEllipsoid`` and ``WrapTorus`` are refused by :func:`check_supported` with an error naming
+the muscle and the wrap object.
 """
 
 from __future__ import annotations
@@ -37,7 +44,7 @@ from hipocp.opensim.model import WrapObject
 from hipocp.wrapping import helical_wrap
 
 NO_WRAP, WRAPPED, MANDATORY, INSIDE = 0, 1, 2, -1
-SUPPORTED = ("WrapCylinder",)
+SUPPORTED = ("WrapCylinder", "WrapSphere")
 
 
 def check_supported(obj: WrapObject, muscle: str, source) -> None:
@@ -152,10 +159,88 @@ def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
     return code, sigma, t_a, t_b, arc
 
 
+def _sphere_plane(a: np.ndarray, b: np.ndarray):
+    """Rows of the frame (e1, e2, n) of the plane through ``a``, ``b`` and the centre."""
+    e1 = a / np.sqrt(np.sum(a * a, axis=-1))[..., None]
+    n = np.cross(a, b)
+    size = np.sqrt(np.sum(n * n, axis=-1))
+    # collinear with the centre: any plane through the line
+    other = np.where(np.abs(np.real(e1[..., :1])) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    n = np.where((np.real(size) > 1e-12)[..., None], n, np.cross(e1, other))
+    n = n / np.sqrt(np.sum(n * n, axis=-1))[..., None]
+    return np.stack([e1, np.cross(n, e1), n], axis=-2)
+
+
+def _sphere_arc(a, b, r: float, sigma):
+    frame = _sphere_plane(a, b)
+    la = np.einsum("...ij,...j->...i", frame, a)
+    lb = np.einsum("...ij,...j->...i", frame, b)
+    t_a, t_b, arc, length = helical_wrap(la, lb, r, sigma)
+    back = np.swapaxes(frame, -1, -2)
+    return (
+        np.einsum("...ij,...j->...i", back, t_a),
+        np.einsum("...ij,...j->...i", back, t_b),
+        arc,
+        length,
+    )
+
+
+def sphere(obj: WrapObject, a: np.ndarray, b: np.ndarray):
+    """Wrap the segments ``a -> b`` (wrap frame, centre at the origin) over the sphere ``obj``;
+    returns as :func:`cylinder` (``sigma``: the way round in the plane of the ends and the
+    centre, counter-clockwise about ``a x b``)."""
+    r = float(obj.dimensions["radius"][0])
+    ar, br = np.real(a), np.real(b)
+    inside = (np.sum(ar * ar, axis=-1) < r * r) | (np.sum(br * br, axis=-1) < r * r)
+    d = br - ar
+    qa = np.sum(d * d, axis=-1)
+    qb = 2.0 * np.sum(ar * d, axis=-1)
+    qc = np.sum(ar * ar, axis=-1) - r * r
+    disc = qb * qb - 4.0 * qa * qc
+    root = np.sqrt(np.where(disc > 0, disc, 0.0))
+    safe = np.where(qa > 0, qa, 1.0)
+    l1, l2 = (-qb - root) / (2 * safe), (-qb + root) / (2 * safe)
+    cuts = (disc > 0) & (l1 > 0) & (l1 < 1) & (l2 > 0) & (l2 < 1)
+    code = np.where(cuts, WRAPPED, NO_WRAP)
+    shape = code.shape
+    code = code.reshape(-1)
+    if obj.quadrant != "all":
+        axis = "xyz".index(obj.quadrant[1])
+        sign = 1 if obj.quadrant[0] == "+" else -1
+        end_active = (_sign(ar[..., axis]) == sign) | (_sign(br[..., axis]) == sign)
+        code = np.where(cuts.reshape(-1) & end_active.reshape(-1), MANDATORY, code)
+    code = np.where(inside.reshape(-1), INSIDE, code)
+    sel = np.flatnonzero(code > 0)
+    sa, sb = a.reshape(-1, 3)[sel], b.reshape(-1, 3)[sel]
+    ways = [_sphere_arc(sa, sb, r, sg) for sg in (1.0, -1.0)]
+    if obj.quadrant == "all":
+        sig = np.where(np.real(ways[0][3]) <= np.real(ways[1][3]), 1.0, -1.0)
+    else:
+        # the way whose arc's midpoint lies on the active side
+        mid = [np.real(w[0] + w[1])[:, axis] for w in ways]
+        sig = np.where(_sign(mid[0]) == sign, 1.0, np.where(_sign(mid[1]) == sign, -1.0, 1.0))
+    t_1, t_2, arc_s, _ = _sphere_arc(sa, sb, r, sig)
+    sigma = np.ones(code.shape)
+    sigma[sel] = sig
+    t_a = np.zeros((code.size, 3), dtype=np.result_type(a, b))
+    t_b = np.zeros_like(t_a)
+    arc = np.zeros(code.size, dtype=t_a.dtype)
+    t_a[sel], t_b[sel], arc[sel] = t_1, t_2, arc_s
+    return (
+        code.reshape(shape),
+        sigma.reshape(shape),
+        t_a.reshape(*shape, 3),
+        t_b.reshape(*shape, 3),
+        arc.reshape(shape),
+    )
+
+
 def wrap_segments(obj: WrapObject, a: np.ndarray, b: np.ndarray):
-    """Whether and how the segments ``a -> b`` wrap (see :func:`cylinder`)."""
+    """Whether and how the segments ``a -> b`` wrap (see :func:`cylinder`, :func:`sphere`)."""
     if obj.kind == "WrapCylinder":
         return cylinder(obj, a, b)
+    if obj.kind == "WrapSphere":
+        return sphere(obj, a, b)
     raise ValueError(f"wrap object {obj.name!r}: {obj.kind} wrapping is not computed")
 
 
@@ -166,5 +251,8 @@ def wrap_over(obj: WrapObject, a: np.ndarray, b: np.ndarray, sigma: np.ndarray):
     """
     if obj.kind == "WrapCylinder":
         t_a, t_b, arc, _ = helical_wrap(a, b, float(obj.dimensions["radius"][0]), sigma)
+        return t_a, t_b, arc
+    if obj.kind == "WrapSphere":
+        t_a, t_b, arc, _ = _sphere_arc(a, b, float(obj.dimensions["radius"][0]), sigma)
         return t_a, t_b, arc
     raise ValueError(f"wrap object {obj.name!r}: {obj.kind} wrapping is not computed")
