@@ -83,7 +83,8 @@ def main(argv=None):
             f"\nOpenSim tutorial, rigid, whole leg, 151 frames: preparation {prep:.2f} s, "
             f"build {r['build_s']:.2f} s, solve {r['total_s']:.3f} s "
             f"({r['median_ms']:.2f} ms median, {r['iterations']} iterations, {r['solved']} "
-            f"solved); OpenSim's own static optimisation: about 24 s (DESIGN section 5)"
+            f"solved); OpenSim's own static optimisation: about 24 s "
+            "(docs/formulation.md section 9)"
         )
     return rows
 

@@ -3,7 +3,7 @@ r"""The per-instant NLP, built once with CasADi parameters and solved instant af
 Unknowns (scaled for Ipopt): muscle forces in body weights, head translation in mm (coupled
 mode) or the joint reaction in body weights (rigid mode), optional reserve moments, and any
 auxiliary variables of the objective terms. Constraints: force and moment equilibrium of the
-leg (femur, shank and foot at the measured pose), DESIGN section 4:
+leg (femur, shank and foot at the measured pose), ``docs/formulation.md`` section 3:
 
 .. math::
 
@@ -44,8 +44,9 @@ class SolverOptions:
 
     ``tol`` is Ipopt's tolerance on the scaled problem (forces in BW, moments in BW·m).
     Warm starts take the previous instant's primal and dual solution, with ``mu_init_warm`` and
-    the bound pushes below (DESIGN section 6). ``jit`` compiles the NLP functions with a C
-    compiler when one is found and falls back, with a logged message, when none is.
+    the bound pushes below (``docs/formulation.md`` section 8). ``jit`` compiles the NLP
+    functions with a C compiler when one is found and falls back, with a logged message, when
+    none is.
     ``translation_bound`` bounds each head-translation component by that fraction of the
     cartilage thickness. ``reserve_weight`` adds reserve moments at the hip, penalised by
     ``weight * sum(r_bwm**2)``; ``None`` leaves them out. ``graph`` picks CasADi's expression

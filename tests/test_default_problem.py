@@ -76,8 +76,8 @@ def test_hcf_in_femur_frame_is_a_rotation_of_the_pelvis_frame(coupled):
 
 
 def test_numbers_are_physically_plausible(coupled):
-    """Against DESIGN section 5: MSK models predict 2.5-4 BW (in vivo 2.2-2.9 BW); Li et al.
-    6.5 MPa peak and < 1 mm head translation; Harris et al. 7.5 +- 2.1 MPa."""
+    """Against docs/formulation.md section 9: MSK models predict 2.5-4 BW (in vivo 2.2-2.9
+    BW); Li et al. 6.5 MPa peak and < 1 mm head translation; Harris et al. 7.5 +- 2.1 MPa."""
     s = coupled.summary()
     assert 2.0 < s["peak_hcf_bw"] < 4.5
     assert 2.0 < s["peak_pressure_mpa"] < 15.0
