@@ -46,7 +46,8 @@ class SolverOptions:
     Warm starts take the previous instant's primal and dual solution, with ``mu_init_warm`` and
     the bound pushes below (``docs/formulation.md`` section 8). ``jit`` compiles the NLP
     functions with a C compiler when one is found and falls back, with a logged message, when
-    none is.
+    none is; measured on the default stance (14 instants, MX graph) it costs about 40 s of
+    compilation and solves no faster, so it is off and no script offers it.
     ``translation_bound`` bounds each head-translation component by that fraction of the
     cartilage thickness. ``reserve_weight`` adds reserve moments at the hip, penalised by
     ``weight * sum(r_bwm**2)``; ``None`` leaves them out. ``graph`` picks CasADi's expression

@@ -288,9 +288,11 @@ def pressure_map_figure(res: Results, cartilage: Cartilage):
     return fig
 
 
-def plot_emg_tracking(stance_pct, cmap, activations: dict, emg_a):
+def plot_emg_tracking(stance_pct, cmap, activations: dict, emg_a, *, titles=None):
     """Per EMG channel: the EMG-derived activation and each run's mean activation of the
-    channel's elements (``activations``: label -> instants x elements)."""
+    channel's elements (``activations``: label -> instants x elements); ``titles`` names the
+    channels' muscles (default: the channel names)."""
+    titles = titles or {}
     n = len(cmap.channels)
     cols = min(n, 5)
     rows = -(-n // cols)
@@ -303,7 +305,7 @@ def plot_emg_tracking(stance_pct, cmap, activations: dict, emg_a):
         ax.plot(stance_pct, emg_a[:, c], "k", lw=2.5, alpha=0.5)
         for i, a in enumerate(activations.values()):
             ax.plot(stance_pct, a[:, list(elements)].mean(axis=1), f"C{i}", ls=STYLES[i % 4])
-        ax.set_title(channel, fontsize=9)
+        ax.set_title(f"{titles.get(channel, channel)} ({channel})", fontsize=9)
         ax.set_ylim(-0.02, 1.02)
     handles += [
         line(color=f"C{i}", ls=STYLES[i % 4], label=label) for i, label in enumerate(activations)

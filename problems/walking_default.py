@@ -42,7 +42,6 @@ def parse_args(argv=None) -> argparse.Namespace:
         type=Path,
         help="femoral-head cartilage layer of the same hip (head fit and measured thickness)",
     )
-    ap.add_argument("--jit", action="store_true", help="compile the NLP with a C compiler")
     cli.add_progress(ap)
     cli.add_no_figures(ap)
     cli.add_debug(ap)
@@ -63,7 +62,7 @@ def main(argv=None) -> dict:
         )
     if args.law != problem.cartilage.law:
         problem = problem.with_cartilage(replace(problem.cartilage, law=args.law))
-    problem = problem.with_objective(builtin_term(args.objective)).with_options(jit=args.jit)
+    problem = problem.with_objective(builtin_term(args.objective))
     t0 = time.perf_counter()
     with output_folder(args.out) as fresh:  # swapped in for --out once complete
         coupled = solve(problem, progress=not args.no_progress)

@@ -393,6 +393,7 @@ def test_cartilage_from_synthetic_layers(tmp_path, cup_layer):
         cartilage_from_file(path, frame="pelvis", units="m", check_opening=False)
 
 
+@pytest.mark.slow
 def test_thickness_measured_with_the_femoral_layer(tmp_path, cup_layer):
     points, faces, _ = cup_layer
     ac = write_stl(tmp_path / "ac.stl", points, faces)
@@ -504,6 +505,7 @@ def test_m1_articular_face(m1_paths, m1):
     assert np.linalg.norm(m1.head_fit[0] - centre) < 1e-3
 
 
+@pytest.mark.slow
 def test_m1_registered_to_the_hip_joint_centre(m1_paths, m1):
     cart = m1.cartilage
     np.testing.assert_allclose(cart.head_centre_m, 0.0)

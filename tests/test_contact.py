@@ -57,6 +57,7 @@ def test_log_law_at_half_thickness():
     )
 
 
+@pytest.mark.slow
 def test_concentric_sphere_in_cup_closed_form():
     cart = cup(n_faces=8000)
     force = 2000.0  # the head is pushed into the pole; the cup pushes it back down

@@ -88,6 +88,7 @@ def test_numbers_are_physically_plausible(coupled):
     assert np.all(coupled.hcf_pelvis_n[loaded, 1] < 0)
 
 
+@pytest.mark.slow
 def test_warm_start_needs_fewer_iterations_than_cold(problem, coupled):
     cold = solve(problem.with_options(warm_start=False), progress=False)
     warm_iters = sum(r.iterations for r in coupled.records)
@@ -111,6 +112,7 @@ def test_nlp_is_built_once_and_reused(problem):
         solve(problem.with_mode("rigid"), nlp=nlp, progress=False)
 
 
+@pytest.mark.slow
 def test_problem_script_writes_every_output(tmp_path):
     from problems import walking_default
 

@@ -207,3 +207,12 @@ def test_hipocp_solve_stays_the_solver_after_its_module_is_imported():
 def test_unknown_names_are_refused(name):
     with pytest.raises(AttributeError, match=f"no attribute '{name}'"):
         getattr(hipocp, name)
+
+
+def test_plain_pytest_runs_the_slow_tests_too():
+    """CI runs plain ``python -m pytest``: the configuration must not deselect ``slow``."""
+    text = (ROOT / "pyproject.toml").read_text()
+    addopts = re.search(r"^addopts = (.*)$", text, re.M)
+    assert re.search(r'^markers = \[.*"slow:', text, re.M)
+    assert addopts is None or "slow" not in addopts.group(1)
+    assert "-m" not in (ROOT / ".ci" / "run").read_text().split("python -m pytest")[-1].split()

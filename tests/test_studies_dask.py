@@ -46,6 +46,7 @@ def client():
         yield c
 
 
+@pytest.mark.slow
 def test_shared_nlp_gives_the_numbers_of_a_fresh_one(small):
     """The foundation's thickness and modulus are NLP parameters: rebinding the cartilage is
     exact."""
@@ -69,6 +70,7 @@ def test_shared_nlp_refuses_another_surface(small):
         nlp.with_cartilage(other)
 
 
+@pytest.mark.slow
 def test_two_worker_study_equals_serial_runs(small, client):
     variants = (CartilageVariant("original"), CartilageVariant("stiffer_50", modulus_factor=1.5))
     serial = sensitivity_study(small, variants=variants, progress=False)
@@ -80,6 +82,7 @@ def test_two_worker_study_equals_serial_runs(small, client):
         np.testing.assert_array_equal(on_dask.results[key].pressures_pa, res.pressures_pa)
 
 
+@pytest.mark.slow
 def test_each_worker_builds_one_nlp_per_structure(small, client, tmp_path):
     outcome = monte_carlo(
         small, tmp_path, n_samples=8, distributions=MATERIAL_ONLY, client=client, progress=False
@@ -103,6 +106,7 @@ def test_failed_run_is_reported_and_the_study_goes_on(client, tmp_path):
         assert out.failed == {"r1": "ValueError: negative input -2"}
 
 
+@pytest.mark.slow
 def test_killed_worker_loses_no_finished_result(small, client, tmp_path):
     pids = sorted(client.run(os.getpid).values())
     stamps = {}
@@ -132,6 +136,7 @@ def test_killed_worker_loses_no_finished_result(small, client, tmp_path):
     assert pids[0] not in client.run(os.getpid).values()  # it was killed and replaced
 
 
+@pytest.mark.slow
 def test_interrupted_study_resumes_without_recomputing(small, tmp_path):
     class Stop(Exception):
         pass

@@ -29,6 +29,7 @@ def test_every_script_has_help(name, capsys):
     assert "usage" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_sensitivity_script(tmp_path):
     from problems import sensitivity_study
 
@@ -54,6 +55,7 @@ def test_sensitivity_script(tmp_path):
     assert again["findings"] == out["findings"]
 
 
+@pytest.mark.slow
 def test_recruitment_script(tmp_path):
     from problems import recruitment_criteria
 

@@ -51,6 +51,20 @@ LEG_CHANNELS = {
 }
 """Right-side channels of muscles below the hip (tracked with whole-leg equilibrium)."""
 
+CHANNEL_NAMES = {
+    "GluMed": "gluteus medius",
+    "RF": "rectus femoris",
+    "HamM": "medial hamstrings",
+    "HamL": "biceps femoris long head",
+    "VL": "vastus lateralis",
+    "VM": "vastus medialis",
+    "GL": "lateral gastrocnemius",
+    "Sol": "soleus",
+    "TA": "tibialis anterior",
+    "PerL": "peroneus longus",
+}
+"""The muscle each channel of the recording names (side suffix dropped)."""
+
 
 HILL_RUNS = ("hill_rigid", "hill_rigid_dynamics", "hill_compliant", "hill_compliant_dynamics")
 """The Hill-type runs of :func:`hill_vs_ideal`: rigid or compliant tendon, with or without
@@ -428,7 +442,9 @@ def emg_walking(
     write_stance_geometry(stance_geometry(stance, names, segments), out)
     tracked = {run_label(k): act[k] for k in hill_runs}
     if figures:
-        save(plot_emg_tracking(stance.stance_pct, cmap, tracked, emg_a), out / "emg_tracking.png")
+        titles = {c: CHANNEL_NAMES.get(c.rsplit("_", 1)[0], c) for c in cmap.channels}
+        fig = plot_emg_tracking(stance.stance_pct, cmap, tracked, emg_a, titles=titles)
+        save(fig, out / "emg_tracking.png")
     write_summary(summary, out / "summary.json")
     return summary
 

@@ -9,7 +9,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from hipocp.plots import COINCIDE, COLOURS, DIRECTIONS, line, pyplot, readable, save  # noqa: F401
+from hipocp.plots import (  # noqa: F401  (save re-exported for the studies)
+    COINCIDE,
+    COLOURS,
+    DIRECTIONS,
+    coincidence_note,
+    line,
+    pyplot,
+    readable,
+    save,
+)
 from hipocp.results import Results
 
 MOMENT_AXES = ("x (ab/adduction)", "y (rotation)", "z (flexion/extension)")
@@ -106,9 +115,12 @@ def plot_overlaid(results: dict[str, Results], *, title: str = "", n_muscles: in
         )
         for k, (name, _) in enumerate(runs)
     ]
-    fig.legend(handles=handles, loc="center right", fontsize=9, frameon=False)
+    if same:
+        pairs = ", ".join(f"{runs[j][0]} = {runs[i][0]}" for j, i in same.items())
+        title = f"{title}\n{pairs} on every panel (drawn dashed over it)"
     fig.suptitle(title)
-    fig.tight_layout(rect=(0, 0, 0.87, 1))
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=9, frameon=False)
     return fig
 
 
@@ -141,8 +153,12 @@ def plot_monte_carlo(rows: list[dict], outputs: dict[str, str]):
         for q, ls in ((p5, ":"), (p50, "-"), (p95, ":")):
             ax.axvline(q, color="tab:red", ls=ls, lw=1)
         spread = 100 * (p95 - p5) / abs(p50) if p50 else float("nan")
+        digits = 4  # enough significant digits to tell p5 from p95
+        if p95 > p5 and p50:
+            digits = max(4, int(np.ceil(np.log10(abs(p50) / (p95 - p5)))) + 2)
         ax.set_title(
-            f"median {p50:.4g}, 5-95 %: {p5:.4g}-{p95:.4g}\n({spread:.2g} % of the median)",
+            f"median {p50:.{digits}g}, 5-95 %: {p5:.{digits}g}-{p95:.{digits}g}\n"
+            f"({spread:.2g} % of the median)",
             fontsize=8,
         )
     fig.suptitle(
@@ -192,8 +208,8 @@ def plot_contributions(con, *, n_muscles: int = 8):
         }
         _stack(axes[0, i], x, parts, colours, con.hcf_n[:, i] / bw, "HCF / net joint moment")
         axes[0, i].set(
-            ylabel=f"to HCF {DIRECTIONS[i]} (+{'xyz'[i]}), {con.frame} frame (BW)",
-            title=f"HCF, {DIRECTIONS[i]} component",
+            ylabel=f"contribution, {con.frame} frame (BW)",
+            title=f"HCF, {DIRECTIONS[i]} (+{'xyz'[i]}) component",
         )
         moments = {name: m[:, j, i] for name, j in zip(names, top, strict=True)}
         moments["other muscles"] = m[:, rest, i].sum(axis=1)
@@ -253,12 +269,26 @@ def plot_reaction_agreement(runs: dict[str, Results], ref_t, ref_f, *, title: st
         ax.plot(ref_t[mask], ref_f[mask, i] / bw, color=COLOURS[i], lw=3, alpha=0.35)
     ax.plot(ref_t[mask], np.linalg.norm(ref_f[mask], axis=1) / bw, "k", lw=4, alpha=0.3)
     styles = ["-", "--", ":"]
-    for (_label, res), ls in zip(runs.items(), styles, strict=False):
-        v = res.hcf_femur_n / bw
+    vectors = {}
+    for (label, res), ls in zip(runs.items(), styles, strict=False):
+        v = vectors[label] = res.hcf_femur_n / bw
         for i in range(3):
             ax.plot(res.time_s, v[:, i], ls, color=COLOURS[i], lw=1.2)
         ax.plot(res.time_s, np.linalg.norm(v, axis=1), ls, color="k", lw=1.5)
-    ax.set(xlabel="time (s)", ylabel="hip reaction on the femur, femur frame (BW)", title=title)
+    notes = []
+    labels = list(vectors)
+    for j in range(1, len(labels)):
+        for i in range(j):
+            a, b = vectors[labels[i]], vectors[labels[j]]
+            if a.shape == b.shape and (
+                note := coincidence_note([a, b], [labels[i], labels[j]], "BW")
+            ):
+                notes.append(note)
+                break
+    if notes:
+        title = "\n".join([title, *notes]) if title else "\n".join(notes)
+    ax.set(xlabel="time (s)", ylabel="hip reaction on the femur, femur frame (BW)")
+    ax.set_title(title, fontsize=10 if notes else 12)
     handles = [
         line(color=c, label=f"{d} (+{a})")
         for c, d, a in zip(COLOURS, DIRECTIONS, "xyz", strict=True)
