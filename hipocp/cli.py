@@ -17,6 +17,7 @@ when run without options.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 import traceback
 from collections.abc import Callable, Sequence
@@ -213,6 +214,35 @@ def outcome_code(*summaries: dict) -> int:
     return EXIT_OK
 
 
+class OnceFilter(logging.Filter):
+    """Let each distinct message through once: a warning repeated by every solve, stance or
+    worker of a run is printed the first time only."""
+
+    def __init__(self):
+        super().__init__()
+        self.seen: set[tuple[int, str]] = set()
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        key = (record.levelno, record.getMessage())
+        if key in self.seen:
+            return False
+        self.seen.add(key)
+        return True
+
+
+def warn_once(logger: str = "hipocp") -> OnceFilter:
+    """Print each message of ``logger`` once in this process (the problem scripts do, through
+    :func:`run`); returns the filter, which ``logging.getLogger(logger).removeFilter`` undoes.
+    """
+    log = logging.getLogger(logger)
+    for existing in log.filters:
+        if isinstance(existing, OnceFilter):
+            return existing
+    once = OnceFilter()
+    log.addFilter(once)
+    return once
+
+
 def run(main: Callable[[Sequence[str] | None], object], argv: Sequence[str] | None = None) -> int:
     """Run a script's ``main(argv)`` and return its exit code (see :mod:`hipocp.errors`).
 
@@ -224,6 +254,14 @@ def run(main: Callable[[Sequence[str] | None], object], argv: Sequence[str] | No
     argv = sys.argv[1:] if argv is None else list(argv)
     prog = Path(sys.argv[0]).name or "hipocp"
     debug = "--debug" in argv
+    once = warn_once()
+    try:
+        return _run(main, argv, prog=prog, debug=debug)
+    finally:
+        logging.getLogger("hipocp").removeFilter(once)
+
+
+def _run(main, argv, *, prog: str, debug: bool) -> int:
     try:
         with interruptible():
             value = main(argv)

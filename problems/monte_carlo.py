@@ -11,7 +11,6 @@ the same settings skips them; the tables and figure are written once every sampl
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -89,8 +88,14 @@ def main(argv=None) -> dict:
         "scheduler": options.scheduler,
         "exit_code": 0 if outcome.status == "complete" and full else EXIT_FAILED_INSTANTS,
     }
-    print(json.dumps(report, indent=2))
-    print(f"results in {args.out}")
+    r = report
+    where = r["scheduler"] or f"{r['workers']} local workers"
+    rate = f", {r['runs_per_min']} runs/min" if r["runs_per_min"] else ""
+    print(
+        f"{r['status']}: {r['samples']} samples ({r['computed']} computed, {r['reused']} reused, "
+        f"{r['failed']} failed, {r['missing']} missing) in {r['wall_time_s']} s on {where}{rate}"
+    )
+    print(f"results in {args.out} (monte_carlo.csv, percentiles.csv, study.json)")
     if outcome.status != "complete":
         print(f"study {outcome.status}: see {args.out / 'study.json'}", file=sys.stderr)
     return report

@@ -11,7 +11,6 @@ muscle), ``contributions_summary.json`` and ``contributions.png``::
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
@@ -95,8 +94,15 @@ def main(argv=None) -> dict:
         "criterion_2_muscles": [r["muscle"] for r in per_muscle if r["instants_criterion_2"]],
     }
     write_summary(summary, out / "contributions_summary.json")
-    print(json.dumps(summary, indent=2))
-    print(f"results in {out}")
+    s = summary
+    print(
+        f"{s['instants_solved']}/{s['n_instants']} instants solved ({s['objective']}, "
+        f"{s['mode']}); the contributions sum to the HCF within {s['max_sum_residual_bw']:.1e} BW"
+    )
+    for k in (1, 2):
+        muscles = ", ".join(s[f"criterion_{k}_muscles"]) or "none"
+        print(f"criterion {k} flags: {muscles}")
+    print(f"results in {args.out} (contributions_summary.json, contribution_flags.csv)")
     return summary
 
 

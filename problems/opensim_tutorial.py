@@ -14,7 +14,6 @@ coupled-versus-uncoupled differences::
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
@@ -123,7 +122,14 @@ def main(argv=None) -> dict:
         save(fig, out / "agreement.png")
     summary["stance_s"] = [info.start_s, info.end_s]
     write_summary(summary, out / "summary.json")
-    print(json.dumps(summary, indent=2, default=str))
+    for label, run in summary.items():
+        if isinstance(run, dict):
+            print(
+                f"{label}: {run['instants_solved']}/{run.get('n_instants', args.instants)} solved, "
+                f"RMS difference from OpenSim {run['rms_diff_bw']:.3f} BW "
+                f"({run['rms_diff_pct_of_peak']:.1f} % of its peak)"
+            )
+    print(f"results in {out} (summary.json)")
     return summary
 
 

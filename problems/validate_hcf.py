@@ -13,7 +13,6 @@ The measured file (CSV with ``stance_pct`` or ``time_s`` and three force columns
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from hipocp import cli
@@ -81,8 +80,17 @@ def main(argv=None) -> dict:
         save(plot_validation(res, measured, metrics), args.out / "validation.png")
     report = {"measured": str(args.measured), "unit": args.unit, "mode": args.mode} | metrics
     write_summary(report, args.out / "validation.json")
-    print(json.dumps(report, indent=2))
-    print(f"results in {args.out}")
+    r = report
+    print(
+        f"RMSE |HCF| {r['rmse_magnitude_bw']:.3f} BW (x {r['rmse_x_bw']:.3f}, y "
+        f"{r['rmse_y_bw']:.3f}, z {r['rmse_z_bw']:.3f}), MAPE {r['mape_pct']:.1f} %"
+    )
+    print(
+        f"peak {r['peak_bw']:.2f} BW against {r['measured_peak_bw']:.2f} BW measured "
+        f"({r['peak_error_pct']:+.1f} %), at {r['peak_time_pct']:.0f} % against "
+        f"{r['measured_peak_time_pct']:.0f} % of stance"
+    )
+    print(f"results in {args.out} (validation.json, validation.png)")
     return report
 
 

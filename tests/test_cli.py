@@ -1,6 +1,7 @@
 """The shared command-line options of the problem scripts (hipocp.cli)."""
 
 import argparse
+import logging
 from pathlib import Path
 
 import pytest
@@ -73,3 +74,21 @@ def test_cluster_options_round_trip():
         ap.parse_args(["--scheduler", "tcp://h:8786", "--scheduler-timeout", "2"])
     )
     assert options.scheduler == "tcp://h:8786" and options.timeout_s == 2.0
+
+
+def test_repeated_warnings_are_printed_once(caplog):
+    log = logging.getLogger("hipocp")
+    once = cli.warn_once()
+    try:
+        assert cli.warn_once() is once  # installed once
+        with caplog.at_level(logging.WARNING, logger="hipocp"):
+            for _ in range(3):
+                log.warning("%s: takes its torque from %r", "loads.xml", "left_foot_torque_")
+            log.warning("another message")
+        messages = [r.getMessage() for r in caplog.records]
+        assert messages == [
+            "loads.xml: takes its torque from 'left_foot_torque_'",
+            "another message",
+        ]
+    finally:
+        log.removeFilter(once)
