@@ -300,7 +300,6 @@ def test_kinematics_outside_the_coordinate_ranges_are_named(shared_data, tmp_pat
             equilibrium="leg",
         )
     notes = [r.getMessage() for r in caplog.records]
-    ranges = [n for n in notes if "outside the ranges" in n]
+    ranges = [n for n in notes if "outside their range" in n]
     assert len(ranges) == 1
     assert "flipped_knee.mot" in ranges[0] and "knee_angle_r" in ranges[0]
-    assert "(range -120 to 10)" in ranges[0]

@@ -244,7 +244,6 @@ def opensim_stance(
             f"{kinematics_path}: no column is a coordinate of {model_path.name} "
             f"(coordinates: {osim.coordinate_names})"
         )
-    _warn_out_of_range(osim, q_all, kinematics_path)
 
     forces = read_external_loads(external_loads_path)
     force = _external_force(osim, forces, leg, side, external_loads_path)
@@ -493,31 +492,6 @@ def _crossing_nodes(geometry, name: str, leg: set[str]) -> tuple[np.ndarray, np.
         raise ValueError(f"muscle {name}: its path does not run from the pelvis onto the leg")
     rows = np.arange(first.size)
     return nodes.x[rows, first - 1], nodes.x[rows, first]
-
-
-def _warn_out_of_range(osim: OsimModel, q_all: dict, source) -> None:
-    """One warning listing the coordinates whose values leave the model's range (by more than
-    1 degree or 1 mm), e.g. kinematics made with another model's sign conventions."""
-    out = []
-    for name, values in q_all.items():
-        c = osim.coordinates[name]
-        lo, hi = c.range
-        tol = np.deg2rad(1.0) if c.motion_type == "rotational" else 1e-3
-        v_lo, v_hi = float(np.min(values)), float(np.max(values))
-        if v_lo < lo - tol or v_hi > hi + tol:
-            scale, unit = (180 / np.pi, "deg") if c.motion_type == "rotational" else (1.0, "m")
-            out.append(
-                f"{name} {v_lo * scale:.4g} to {v_hi * scale:.4g} {unit} (range "
-                f"{lo * scale:.4g} to {hi * scale:.4g})"
-            )
-    if out:
-        log.warning(
-            "%s: coordinates outside the ranges of %s (kinematics from another model or "
-            "convention?): %s",
-            source,
-            osim.path.name,
-            "; ".join(out),
-        )
 
 
 def _warn_weak_muscles(capacity, muscles, source) -> None:
