@@ -393,3 +393,15 @@ def test_geometry_script_writes_the_oracle_format(rajagopal, tmp_path):
         ours = (tmp_path / "out" / name).read_text().splitlines()[0]
         assert ours == (rajagopal / "oracle" / name).read_text().splitlines()[0]
     assert summary["poses"] == 3 and summary["length_fraction"] >= 0.99
+
+
+def test_values_outside_the_range_are_used_with_one_warning(tmp_path, caplog):
+    model = _coupled_model(tmp_path)  # ranges -3 to 3 rad
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        q = resolve_coordinates(model, {"q1": np.array([0.0, 3.5])}, source="k.mot")
+    notes = [r.getMessage() for r in caplog.records]
+    assert notes == [
+        "k.mot: coordinates outside the ranges of coupled.osim, used as given (kinematics from "
+        "another model or convention?): q1 0 to 200.5 deg (range -171.9 to 171.9)"
+    ]
+    np.testing.assert_allclose(q["q1"], [0.0, 3.5])

@@ -300,6 +300,66 @@ def test_kinematics_outside_the_coordinate_ranges_are_named(shared_data, tmp_pat
             equilibrium="leg",
         )
     notes = [r.getMessage() for r in caplog.records]
-    ranges = [n for n in notes if "outside their range" in n]
+    ranges = [n for n in notes if "outside the ranges" in n]
     assert len(ranges) == 1
     assert "flipped_knee.mot" in ranges[0] and "knee_angle_r" in ranges[0]
+    assert "(range -120 to 10)" in ranges[0]
+
+
+def _knee_flexion_positive(kin, out):
+    """The gait2392 trial in the Rajagopal family's knee convention (flexion positive)."""
+    lines = kin.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader") + 1
+    while not lines[start].strip():
+        start += 1
+    header = lines[start].split("\t")
+    flip = [i for i, c in enumerate(header) if c.strip() in ("knee_angle_r", "knee_angle_l")]
+    body = []
+    for line in lines[start + 1 :]:
+        values = line.split("\t")
+        for i in flip:
+            values[i] = repr(-float(values[i]))
+        body.append("\t".join(values))
+    out.write_text("\n".join(lines[: start + 1] + body) + "\n")
+    return out
+
+
+def test_rajagopal_model_with_the_tutorial_trial(shared_data, tmp_path, caplog):
+    """A Rajagopal-family model (cylinder wraps, patella coupler, Millard muscles) under the
+    gait2392 trial, rigid with whole-leg equilibrium: the arms (absent from the trial) at their
+    defaults with one warning; every instant solved with reserves near zero once the trial's
+    knee angle is in the model's convention. As the trial comes (knee flexion negative, outside
+    the model's range) the range warning names the knee."""
+    model = shared_data / "opensim-rajagopal-lai-uhlrich2023" / "RajagopalLaiUhlrich2023.osim"
+    if not model.is_file():
+        pytest.skip(f"{model} not found")
+    d = shared_data / TRIAL
+    loads = (d / "foot_floor_loads.xml", d / "subject01_walk1_grf.mot")
+    kin = d / "subject01_walk1_ik.mot"
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        opensim_stance(model, kin, loads[0], grf_path=loads[1], n_instants=3)
+    ranges = [r.getMessage() for r in caplog.records if "outside the ranges" in r.getMessage()]
+    assert len(ranges) == 1 and "knee_angle_r -" in ranges[0] and "(range 0 to 140)" in ranges[0]
+    caplog.clear()
+    fixed = _knee_flexion_positive(kin, tmp_path / "walk1_knee_positive.mot")
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        muscles, stance, info = opensim_stance(
+            model, fixed, loads[0], grf_path=loads[1], n_instants=41, equilibrium="leg"
+        )
+    defaults = [r.getMessage() for r in caplog.records if "default values" in r.getMessage()]
+    listed = defaults[0].split("default values: ")[1].split(", ") if defaults else []
+    assert len(defaults) == 1 and "arm_flex_r" in listed and "knee_angle_r_beta" not in listed
+    assert info.extra_coordinates == ("knee_angle_r", "ankle_angle_r")
+    problem = Problem(
+        model=muscles,
+        trial=stance,
+        cartilage=None,
+        mode="rigid",
+        n_instants=41,
+        terms=(builtin_term("activation_squared"),),
+    ).with_options(reserve_weight=1e6)
+    res = solve(problem, progress=False)
+    assert res.solved.all()
+    bw_m = muscles.body_mass_kg * 9.81 * 1.0
+    assert np.abs(res.reserve_nm).max() < 0.01 * bw_m
+    assert 2.0 < res.summary()["peak_hcf_bw"] < 5.0

@@ -64,6 +64,7 @@ def resolve_coordinates(
     source=None,
     n_frames: int | None = None,
     warn: bool = True,
+    check_ranges: bool = True,
 ) -> dict[str, np.ndarray]:
     """Every coordinate's values over the frames, as OpenSim resolves them.
 
@@ -74,13 +75,14 @@ def resolve_coordinates(
     source : named in the warnings (e.g. the kinematics file).
     n_frames : the number of frames when ``values`` is empty.
     warn : ``False`` for no warnings (values already resolved once).
+    check_ranges : warn about values more than 1 degree or 1 mm outside a coordinate's range.
 
     Returns
     -------
     dict of every coordinate's values: from ``values`` where given, else the default value
     (one warning lists those, couplers' dependents excepted); each coupler's dependent set to
     ``scale f(independent)``. Values outside a coordinate's range are used as given, with one
-    warning listing them (radians or metres).
+    warning listing them.
     """
     arrays = {k: np.asarray(v) for k, v in values.items() if k in model.coordinates}
     shapes = {a.shape for a in arrays.values()}
@@ -99,15 +101,22 @@ def resolve_coordinates(
             ", ".join(missing),
         )
     outside = []
-    for name, a in arrays.items():
-        lo, hi = model.coordinates[name].range
+    for name, a in arrays.items() if check_ranges else ():
+        c = model.coordinates[name]
+        lo, hi = c.range
+        rotational = c.motion_type == "rotational"
+        tol = np.deg2rad(1.0) if rotational else 1e-3  # 1 degree or 1 mm
         v = np.real(a)
-        if v.size and (v.min() < lo - 1e-9 or v.max() > hi + 1e-9):
-            outside.append(f"{name} {v.min():.4g} to {v.max():.4g} (range {lo:.4g} to {hi:.4g})")
+        if v.size and (v.min() < lo - tol or v.max() > hi + tol):
+            scale, unit = (180 / np.pi, "deg") if rotational else (1.0, "m")
+            outside.append(
+                f"{name} {v.min() * scale:.4g} to {v.max() * scale:.4g} {unit} (range "
+                f"{lo * scale:.4g} to {hi * scale:.4g})"
+            )
     if outside and warn:
         log.warning(
-            "%s: coordinates outside their range in %s, used as given (is the kinematics from "
-            "a model with other conventions?): %s",
+            "%s: coordinates outside the ranges of %s, used as given (kinematics from another "
+            "model or convention?): %s",
             source or "coordinates",
             model.path.name,
             "; ".join(outside),

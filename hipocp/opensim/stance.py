@@ -313,7 +313,9 @@ def opensim_stance(
     # the geometry of every frame at once: coordinates as OpenSim resolves them, wrapped
     # paths, lengths and moment arms about the extra coordinates
     q_frames = resolve_coordinates(
-        osim, dict(zip(names, spline(times).T, strict=True)), source=kinematics_path
+        osim,
+        dict(zip(names, spline(times).T, strict=True)),
+        source=kinematics_path,
     )
     geometry = path_geometry(
         osim, q_frames, muscles, extra, source=kinematics_path, warn_coordinates=False
