@@ -13,7 +13,7 @@ import meshio
 import numpy as np
 import pytest
 
-from hipocp.contact.foundation import SurfaceMesh, validate_against_head
+from hipocp.contact.foundation import SurfaceMesh, contact_state, validate_against_head
 from hipocp.contact.surfaces import (
     LPS_TO_PELVIS,
     articular_surface,
@@ -429,6 +429,11 @@ def test_thickness_measured_with_the_femoral_layer(tmp_path, cup_layer):
     far = write_stl(tmp_path / "far.stl", head_pts + [30.0, 0, 0], head_faces)
     with pytest.raises(ValueError, match=r"far\.stl.*same hip"):
         load_cartilage(ac, head_path=far, frame="pelvis")
+    # a head file in metres read as millimetres: the units disagree
+    in_m = write_stl(tmp_path / "fc_m.stl", head_pts * 1e-3, head_faces)
+    with pytest.raises(ValueError, match=r"fc_m\.stl: the mesh units disagree"):
+        load_cartilage(ac, head_path=in_m, frame="pelvis")
+    assert load_cartilage(ac, head_path=in_m, head_units="m", frame="pelvis").cartilage.n_faces
 
 
 # --------------------------------------------------------------------------- real m1 surfaces
@@ -536,6 +541,24 @@ def test_m1_registered_to_the_hip_joint_centre(m1_paths, m1):
     assert alone.head_fit[1] == pytest.approx(m1.articular_fit[1])
 
 
+def test_m1_two_surface_contact_keeps_its_incongruity(m1):
+    cart, ps = m1.cartilage, m1.pair_summary
+    # no uniform clearance: the measured gaps as they are
+    assert cart.clearance_m == 0.0 and ps["clearance_added_mm"] == 0.0
+    gap_mm = ps["gap_mm"]
+    assert gap_mm["p95"] - gap_mm["p5"] > 0.3  # not one clearance: incongruent towards the rim
+    assert np.percentile(cart.face_gap_m, 50) * 1e3 == pytest.approx(gap_mm["median"], abs=0.05)
+    # local thicknesses measured per face, two layers of 1-1.5 mm each on average
+    assert np.ptp(cart.face_h_m) > 1e-3
+    assert cart.thickness_m == pytest.approx(np.average(cart.face_h_m, weights=cart.mesh.areas_m2))
+    # a non-spherical head: the contact does not push through the centre
+    assert not cart.spherical
+    _, force, moment = contact_state(cart, 0.06e-3 * cart.dome_direction, smooth=False)
+    assert np.linalg.norm(force) > 500.0
+    lever = np.linalg.norm(moment) / np.linalg.norm(force)
+    assert 1e-5 < lever < 5e-3  # m: a moment arm, not a rounding error, nor a wrong centre
+
+
 def test_m1_solves_the_default_trial(m1):
     from hipocp.problem import default_problem
     from hipocp.solve import solve
@@ -553,3 +576,9 @@ def test_m1_solves_the_default_trial(m1):
     # the exact contact force carries the hip contact force
     hcf = np.linalg.norm(res.hcf_pelvis_n, axis=1)
     np.testing.assert_allclose(np.linalg.norm(res.exact_contact_force_n, axis=1), hcf, rtol=1e-2)
+    # the contact moment entered the equilibrium: solved instants have it balanced (the
+    # residuals are recomputed with it), and it is not negligible at the loaded instants
+    k = int(np.argmax(hcf))
+    _, _, moment = contact_state(m1.cartilage, res.translation_m[k], smooth=False)
+    assert np.linalg.norm(moment) > 0.2  # N·m
+    assert summary["max_moment_residual_bwm"] < 1e-6

@@ -292,3 +292,24 @@ def test_contact_response_of_the_congruent_hemisphere():
     assert r.contact_area_m2 < cart.mesh.areas_m2.sum()
     np.testing.assert_allclose(r.pressure_centre_m[[0, 2]], 0.0, atol=1e-4)
     np.testing.assert_array_equal(r.moment_nm, 0.0)
+
+
+def test_sensitivity_thickness_variant_is_geometry_not_material():
+    from hipocp.studies.sensitivity import CartilageVariant
+
+    cart = generic_cartilage(clearance_m=0.5e-3, n_faces=1000)
+    thick = CartilageVariant("thicker_25", thickness_factor=1.25).apply(cart)
+    soft = CartilageVariant("softer_20", modulus_factor=0.8).apply(cart)
+    # the same K/h, but the thicker layers carry the articular surface outwards
+    assert thick.aggregate_modulus_pa / thick.thickness_m == pytest.approx(
+        soft.aggregate_modulus_pa / soft.thickness_m
+    )
+    r = np.linalg.norm(thick.face_x_m, axis=1)
+    np.testing.assert_allclose(r, 0.025 + 0.5e-3 + 0.125 * 0.004)
+    assert thick.mesh.areas_m2.sum() > 1.03 * soft.mesh.areas_m2.sum()
+    u = np.array([0.0, 0.7e-3, 0.0])
+    # at the same translation: the same peak, but a larger loaded area carries more force
+    p_thick, f_thick, _ = contact_state(thick, u, smooth=False)
+    p_soft, f_soft, _ = contact_state(soft, u, smooth=False)
+    assert p_thick.max() == pytest.approx(p_soft.max(), rel=1e-4)
+    assert np.linalg.norm(f_thick) > 1.02 * np.linalg.norm(f_soft)

@@ -4,11 +4,13 @@ coverage drawn from stated distributions, one coupled solve per sample on Dask.
 Each sample replaces the problem's cartilage by a generic lunate
 (:func:`hipocp.generic.cartilage.generic_cartilage`) of the sample's head radius, inclination,
 anteversion and coverage, with the base cartilage's Poisson's ratio, law, clearance and
-smoothing, and the sample's thickness and modulus. As in the sensitivity study, the thickness
-enters the foundation law and the translation bound; the surface is generated on the sphere of
-radius head radius + the base thickness, so that samples differing only in material share one
-NLP. On a worker, each sample's instants are warm-started from the same instants of the sample
-solved before it (:func:`~hipocp.studies.engine.solve_cached` with ``reuse_starts``): samples
+smoothing, and the sample's thickness and modulus. The springs sit on the acetabular articular
+sphere, of radius head radius + the base clearance, as in the generic pair; the sample's
+thickness enters the foundation law and the translation bound with the articular surfaces held
+(a material change here, unlike the geometric thickness variants of the sensitivity study), so
+that samples differing only in material share one NLP. On a worker, each sample's instants are
+warm-started from the same instants of the sample solved before it
+(:func:`~hipocp.studies.engine.solve_cached` with ``reuse_starts``): samples
 differ only in their cartilage, so a few Ipopt iterations per instant suffice.
 
 The study folder holds ``plan.json`` (distributions, seed, problem), ``samples/`` with one JSON
@@ -48,24 +50,28 @@ PERCENTILES = (5, 25, 50, 75, 95)
 
 
 @lru_cache(maxsize=8)
-def _surface(head_radius_m, thickness_m, inclination_deg, anteversion_deg, coverage_deg, n_faces):
+def _surface(head_radius_m, clearance_m, inclination_deg, anteversion_deg, coverage_deg, n_faces):
+    """The lunate on the articular sphere and its face points projected onto it."""
     from hipocp.generic.cartilage import lunate_surface
 
-    return lunate_surface(
+    radius = head_radius_m + clearance_m
+    mesh = lunate_surface(
         head_radius_m=head_radius_m,
-        thickness_m=thickness_m,
+        radius_m=radius,
         inclination_deg=inclination_deg,
         anteversion_deg=anteversion_deg,
         coverage_deg=coverage_deg,
         n_faces=n_faces,
     )
+    x = mesh.centroids_m
+    return mesh, radius * x / np.linalg.norm(x, axis=1, keepdims=True)
 
 
 def sample_cartilage(base, sample: dict, *, n_faces: int = 2400):
     """The cartilage of one sample (see the module docstring)."""
-    mesh = _surface(
+    mesh, points = _surface(
         sample["head_radius_m"],
-        base.thickness_m,
+        base.clearance_m,
         sample["inclination_deg"],
         sample["anteversion_deg"],
         sample["coverage_deg"],
@@ -82,6 +88,7 @@ def sample_cartilage(base, sample: dict, *, n_faces: int = 2400):
         clearance_m=base.clearance_m,
         smoothing_m=base.smoothing_m,
         name="monte carlo lunate",
+        face_points_m=points,
     )
 
 

@@ -1,10 +1,13 @@
-"""Cartilage sensitivity study (Li et al.): the original cartilage and four material variants,
-each solved coupled and uncoupled, compared with the original.
+"""Cartilage sensitivity study (Li et al.): the original cartilage and four variants, each solved
+coupled and uncoupled, compared with the original.
 
-The variants scale the combined cartilage thickness and Young's modulus of the problem's
-cartilage (``Cartilage.thickness_m`` in the foundation law and the translation bound; the
-surface itself is kept). Both are parameters of the NLP, so every run of the study reuses one NLP
-per mode and worker (:meth:`hipocp.nlp.InstantNLP.with_cartilage`).
+The thickness variants change the layer geometry (:func:`hipocp.contact.pair.thicker`): both
+layers ``factor`` times as thick with the femoral subchondral bone and the gaps kept, so the
+articular surfaces move out (larger radius and face areas) and every local thickness scales.
+A thickness variant is therefore a new surface with its own NLP, and it is not the same as a
+modulus variant of equal :math:`K/h` (with the surfaces held, the linear law would only see
+:math:`K/h`, so 25 % thicker would be 20 % softer). The modulus variants scale Young's modulus,
+an NLP parameter (:meth:`hipocp.nlp.InstantNLP.with_cartilage` reuses the NLP).
 
 Differences are those of :func:`hipocp.results.compare`, taken against the original cartilage
 in the same mode: HCF ``max_k |dHCF(k)|_inf / max_k |HCF_ref(k)|``, the largest such ratio over
@@ -19,6 +22,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hipocp.contact.foundation import Cartilage
+from hipocp.contact.pair import thicker
 from hipocp.problem import Problem
 from hipocp.results import Results, compare
 from hipocp.studies.engine import ResultStore, run_study, solve_cached
@@ -28,11 +32,17 @@ MODES = ("coupled", "uncoupled")
 
 @dataclass(frozen=True)
 class CartilageVariant:
-    """A named change of the cartilage: thickness and modulus multiplied by factors."""
+    """A named change of the cartilage: layer thickness (geometry) and modulus by factors.
+
+    ``femoral_share`` is the femoral layer's share of the combined thickness, which sets how
+    far the articular surfaces move (:func:`hipocp.contact.pair.thicker`; 0.5 for the generic
+    pair's equal layers).
+    """
 
     name: str
     thickness_factor: float = 1.0
     modulus_factor: float = 1.0
+    femoral_share: float = 0.5
 
     def __post_init__(self):
         if not self.name.isidentifier():
@@ -43,9 +53,11 @@ class CartilageVariant:
                 raise ValueError(f"variant {self.name!r}: {key} must be positive, got {value!r}")
 
     def apply(self, cartilage: Cartilage) -> Cartilage:
+        varied = cartilage
+        if self.thickness_factor != 1.0:
+            varied = thicker(varied, self.thickness_factor, femoral_share=self.femoral_share)
         return replace(
-            cartilage,
-            thickness_m=cartilage.thickness_m * self.thickness_factor,
+            varied,
             modulus_pa=cartilage.modulus_pa * self.modulus_factor,
             name=f"{cartilage.name} ({self.name})",
         )
