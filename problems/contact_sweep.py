@@ -13,6 +13,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from hipocp import cli
+from hipocp.errors import EXIT_FAILED_INSTANTS
 from hipocp.io import write_summary
 from hipocp.problem import default_problem
 from hipocp.studies.sweep import CLEARANCES_M, POISSONS, contact_sweep, markdown_table
@@ -22,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--instants", type=int, default=101, help="instants over stance (101)")
+    cli.add_instants(ap, default=101)
     ap.add_argument(
         "--clearance-mm",
         type=float,
@@ -34,11 +36,12 @@ def parse_args(argv=None) -> argparse.Namespace:
         "--poisson", type=float, nargs="+", default=list(POISSONS), help="ratios (0.45 0.49)"
     )
     ap.add_argument("--law", choices=["linear", "log"], default="linear", help="law (linear)")
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "contact_sweep")
+    cli.add_out(ap, default=ROOT / "results" / "contact_sweep")
+    cli.add_debug(ap)
     return ap.parse_args(argv)
 
 
-def main(argv=None) -> list[dict]:
+def main(argv=None) -> dict:
     args = parse_args(argv)
     rows = contact_sweep(
         default_problem(n_instants=args.instants),
@@ -49,14 +52,13 @@ def main(argv=None) -> list[dict]:
     table = markdown_table(rows)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "contact_sweep.md").write_text(table + "\n")
-    write_summary(
-        {"n_instants": args.instants, "law": args.law, "rows": rows},
-        args.out / "contact_sweep.json",
-    )
+    failed = any(r["instants_solved"] < r["n_instants"] for r in rows)
+    summary = {"n_instants": args.instants, "law": args.law, "rows": rows}
+    write_summary(summary, args.out / "contact_sweep.json")
     print(table)
     print(f"results in {args.out}")
-    return rows
+    return summary | {"exit_code": EXIT_FAILED_INSTANTS if failed else 0}
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

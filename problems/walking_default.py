@@ -40,7 +40,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument(
         "--femoral-cartilage",
         type=Path,
-        help="femoral-head cartilage layer of the same hip (head fit and measured thickness)",
+        help="femoral-head layer of the same hip (two-surface contact: per-face gap, thickness)",
     )
     cli.add_progress(ap)
     cli.add_no_figures(ap)

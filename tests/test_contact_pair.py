@@ -313,3 +313,29 @@ def test_sensitivity_thickness_variant_is_geometry_not_material():
     p_soft, f_soft, _ = contact_state(soft, u, smooth=False)
     assert p_thick.max() == pytest.approx(p_soft.max(), rel=1e-4)
     assert np.linalg.norm(f_thick) > 1.02 * np.linalg.norm(f_soft)
+
+
+def test_contact_sweep_script(tmp_path):
+    from problems.contact_sweep import main
+
+    out = main(
+        [
+            "--instants",
+            "5",
+            "--clearance-mm",
+            "0",
+            "0.5",
+            "--poisson",
+            "0.49",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert out["exit_code"] == 0
+    congruent, loose = out["rows"]
+    assert congruent["instants_solved"] == loose["instants_solved"] == 5
+    # the chosen clearance concentrates the load: higher peak, smaller area, larger translation
+    assert loose["peak_pressure_mpa"] > 2 * congruent["peak_pressure_mpa"]
+    assert loose["max_contact_area_mm2"] < 0.5 * congruent["max_contact_area_mm2"]
+    assert loose["max_head_translation_mm"] > 0.5  # past the clearance
+    assert (tmp_path / "contact_sweep.md").read_text().count("\n") == 4
