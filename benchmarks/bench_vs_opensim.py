@@ -67,7 +67,8 @@ def opensim_once(python: str, data: Path) -> dict:
     if inner["frames"] != N_FRAMES:
         raise SystemExit(f"OpenSim's static optimisation wrote {inner['frames']} frames")
     run = inner["static_optimization_s"] + inner["joint_reaction_s"]
-    return {"process_s": wall, "process_cpu_s": cpu, "run_s": run} | inner
+    run_cpu = inner["static_optimization_cpu_s"] + inner["joint_reaction_cpu_s"]
+    return {"process_s": wall, "process_cpu_s": cpu, "run_s": run, "run_cpu_s": run_cpu} | inner
 
 
 def trial_arguments(data: Path) -> list[str]:
@@ -167,6 +168,7 @@ def main(argv=None) -> dict:
         "hipocp_solve_s": med("in_process", "solve_s"),
         "opensim_run_s": med("opensim", "run_s"),
         "opensim_cpu_s": med("opensim", "process_cpu_s"),
+        "opensim_run_cpu_s": med("opensim", "run_cpu_s"),
         "hipocp_process_cpu_s": med("process", "process_cpu_s"),
         "hipocp_prepare_cpu_s": med("in_process", "prepare_cpu_s"),
         "hipocp_solve_cpu_s": med("in_process", "solve_cpu_s"),
@@ -181,7 +183,7 @@ def main(argv=None) -> dict:
         report["ratio_process"] = report["opensim_s"] / report["hipocp_process_s"]
         report["ratio_in_process"] = report["opensim_run_s"] / in_process
         report["ratio_process_cpu"] = report["opensim_cpu_s"] / report["hipocp_process_cpu_s"]
-        report["ratio_in_process_cpu"] = report["opensim_cpu_s"] / (
+        report["ratio_in_process_cpu"] = report["opensim_run_cpu_s"] / (
             report["hipocp_prepare_cpu_s"] + report["hipocp_solve_cpu_s"]
         )
     else:
@@ -204,7 +206,7 @@ def print_table(r: dict) -> None:
     print(f"{'':44s} {'wall s':>8s} {'CPU s':>8s}")
     rows = [
         ("OpenSim SO + JR, whole process", r["opensim_s"], r["opensim_cpu_s"]),
-        ("OpenSim SO + JR, the two tools' runs", r["opensim_run_s"], None),
+        ("OpenSim SO + JR, the two tools' runs", r["opensim_run_s"], r["opensim_run_cpu_s"]),
         (
             "hipocp opensim_trial.py, whole process",
             r["hipocp_process_s"],
@@ -220,8 +222,7 @@ def print_table(r: dict) -> None:
         print(
             f"ratio OpenSim / hipocp, whole process: {r['ratio_process']:.1f} "
             f"(CPU {r['ratio_process_cpu']:.1f}); in process (tool runs against preparation "
-            f"+ solve): {r['ratio_in_process']:.1f} (CPU, whole OpenSim process: "
-            f"{r['ratio_in_process_cpu']:.1f})"
+            f"+ solve): {r['ratio_in_process']:.1f} (CPU {r['ratio_in_process_cpu']:.1f})"
         )
 
 

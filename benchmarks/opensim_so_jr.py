@@ -8,8 +8,8 @@ Run by an OpenSim-only Python (``pip install opensim`` in its own venv: the ``op
 It rewrites the tutorial's ``setup_static_optimization.xml`` and ``setup_JointReaction.xml``
 into ``TMP`` with every input as an absolute path into ``DIR`` and every output in ``TMP``,
 runs both tools one after the other and prints one JSON line: the import time of ``opensim``,
-the run time of each tool and the number of frames the static optimisation wrote. Nothing is
-written outside ``TMP``. This script imports neither hipocp nor casadi.
+the run time (wall and CPU) of each tool and the number of frames the static optimisation
+wrote. Nothing is written outside ``TMP``. This script imports neither hipocp nor casadi.
 """
 
 from __future__ import annotations
@@ -56,16 +56,18 @@ def main(argv=None) -> dict:
 
     timings = {"opensim_version": opensim.__version__, "import_s": time.perf_counter() - t0}
     so_setup = rewrite_setup(data / SETUPS[0], work, None)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     opensim.AnalyzeTool(str(so_setup)).run()
     timings["static_optimization_s"] = time.perf_counter() - t0
+    timings["static_optimization_cpu_s"] = time.process_time() - c0
     forces = work / "results" / "subject01_StaticOptimization_force.sto"
     if not forces.exists():
         raise SystemExit(f"static optimisation wrote no {forces}")
     jr_setup = rewrite_setup(data / SETUPS[1], work, forces)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     opensim.AnalyzeTool(str(jr_setup)).run()
     timings["joint_reaction_s"] = time.perf_counter() - t0
+    timings["joint_reaction_cpu_s"] = time.process_time() - c0
     reaction = work / "results" / "subject01_JointReaction_ReactionLoads.sto"
     if not reaction.exists():
         raise SystemExit(f"joint reaction wrote no {reaction}")
