@@ -8,8 +8,9 @@ are imported in one process).
   elements, OpenSim's functions and the frozen model data;
 * :mod:`~hipocp.opensim.kinematics`: forward kinematics, muscle paths, lengths, moment arms at
   one pose;
-* :mod:`~hipocp.opensim.geometry`, :mod:`~hipocp.opensim.wraps`: coordinates as OpenSim
-  resolves them (defaults, couplers), wrapped paths, lengths and moment arms over many frames at
-  once; :mod:`~hipocp.opensim.tables`: those in OpenSim's geometry table format;
+* :mod:`~hipocp.opensim.geometry`, :mod:`~hipocp.opensim.paths`,
+  :mod:`~hipocp.opensim.wraps`: coordinates as OpenSim resolves them (defaults, couplers),
+  wrapped paths, lengths and moment arms over many frames at once;
+  :mod:`~hipocp.opensim.tables`: those in OpenSim's geometry table format;
 * :mod:`~hipocp.opensim.stance`: an OpenSim trial turned into the loads of one stance.
 """

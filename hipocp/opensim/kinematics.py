@@ -24,7 +24,8 @@ Semantics follow OpenSim (and Simbody, which it builds on):
   translations).
 * A ConditionalPathPoint is active when its coordinate lies in ``[range0 - 1e-5,
   range1 + 1e-5]``; a MovingPathPoint's location is ``(fx(qx), fy(qy), fz(qz))``.
-* Moment arm ``r = -dL/dq`` (complex step), OpenSim's sign convention.
+* Moment arm ``r = -dL/dq`` (analytic, see :mod:`hipocp.opensim.geometry`), OpenSim's sign
+  convention.
 * A CoordinateCouplerConstraint's dependent coordinate follows its independent one.
 
 Path wrapping (WrapCylinder) and the batched versions of all of this, over many frames at once,
@@ -293,7 +294,7 @@ def moment_arms(
     coords: Mapping[str, float] | None,
     coordinate_names: Iterable[str],
 ) -> np.ndarray:
-    """Moment arms ``-dL/dq`` (m for rotational coordinates), wrapping included, by complex step
+    """Moment arms ``-dL/dq`` (m for rotational coordinates), wrapping included, analytic
     (:func:`hipocp.opensim.geometry.path_geometry`).
 
     Returns
