@@ -405,3 +405,26 @@ def test_values_outside_the_range_are_used_with_one_warning(tmp_path, caplog):
         "another model or convention?): q1 0 to 200.5 deg (range -171.9 to 171.9)"
     ]
     np.testing.assert_allclose(q["q1"], [0.0, 3.5])
+
+
+def test_hip_crossing_segment_either_way_along_the_path():
+    """The crossing segment is (node off the leg, node on the leg), whichever way the muscle's
+    path runs, tangent points counting on their wrap object's body."""
+    from hipocp.opensim.geometry import PathGeometry
+    from hipocp.opensim.paths import Nodes
+    from hipocp.opensim.stance import _crossing_nodes
+
+    x = np.arange(12.0).reshape(1, 4, 3)
+    bodies = ("ground", "pelvis", "femur")
+    forward = Nodes(x, x, np.array([[1, 1, 2, 2]]), -np.ones((1, 4), int), -np.ones((1, 4), int),
+                    np.zeros((1, 4)), np.array([4]))  # fmt: skip
+    backward = Nodes(x, x, np.array([[2, 2, 1, 1]]), -np.ones((1, 4), int), -np.ones((1, 4), int),
+                     np.zeros((1, 4)), np.array([4]))  # fmt: skip
+    geo = PathGeometry(("f", "b"), (), np.zeros((1, 2)), np.zeros((1, 2, 0)),
+                       {"f": forward, "b": backward}, bodies)  # fmt: skip
+    p, d = _crossing_nodes(geo, "f", {"femur"})
+    np.testing.assert_array_equal(p[0], x[0, 1])
+    np.testing.assert_array_equal(d[0], x[0, 2])
+    p, d = _crossing_nodes(geo, "b", {"femur"})
+    np.testing.assert_array_equal(p[0], x[0, 2])
+    np.testing.assert_array_equal(d[0], x[0, 1])

@@ -483,17 +483,23 @@ def opensim_stance(
 
 
 def _crossing_nodes(geometry, name: str, leg: set[str]) -> tuple[np.ndarray, np.ndarray]:
-    """The hip-crossing segment of a muscle's (wrapped) path in every frame: the last node
-    proximal to the leg and the first node on the leg, ``(F, 3)`` each in ground. A tangent
-    point belongs to its wrap object's body (the leg receives the tension along this segment)."""
+    """The hip-crossing segment of a muscle's (wrapped) path in every frame: the node proximal
+    to the leg and the node on the leg of the first segment that crosses onto (or off) the leg,
+    ``(F, 3)`` each in ground, whichever way the path runs. A tangent point belongs to its wrap
+    object's body (the leg receives the tension along this segment)."""
     nodes = geometry.nodes[name]
+    n_max = nodes.body.shape[1]
     on_leg = np.isin(nodes.body, [geometry.bodies.index(b) for b in leg])
-    on_leg &= np.arange(nodes.body.shape[1])[None, :] < nodes.n[:, None]
-    first = np.argmax(on_leg, axis=1)
-    if not on_leg.any(axis=1).all() or (first == 0).any():
-        raise ValueError(f"muscle {name}: its path does not run from the pelvis onto the leg")
-    rows = np.arange(first.size)
-    return nodes.x[rows, first - 1], nodes.x[rows, first]
+    valid = np.arange(n_max - 1)[None, :] + 1 < nodes.n[:, None]
+    crossing = valid & (on_leg[:, :-1] != on_leg[:, 1:])
+    if not crossing.any(axis=1).all():
+        raise ValueError(f"muscle {name}: its path does not cross from the pelvis onto the leg")
+    j = np.argmax(crossing, axis=1)
+    rows = np.arange(j.size)
+    leg_first = on_leg[rows, j]  # the path runs from the leg to the pelvis
+    proximal = np.where(leg_first[:, None], nodes.x[rows, j + 1], nodes.x[rows, j])
+    distal = np.where(leg_first[:, None], nodes.x[rows, j], nodes.x[rows, j + 1])
+    return proximal, distal
 
 
 def _warn_weak_muscles(capacity, muscles, source) -> None:
