@@ -45,7 +45,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from hipocp.model import MuscleSet
 from hipocp.opensim.capacity import (
@@ -66,6 +65,7 @@ from hipocp.opensim.kinematics import (
     read_osim,
     segment_com,
 )
+from hipocp.opensim.resample import NotAKnotSpline
 from hipocp.trial import InstantLoads, StanceLoads
 from hipocp.vocab import GRAVITY_M_S2
 
@@ -286,7 +286,10 @@ def opensim_stance(
         rate = _sampling_rate(grf_store.time_s, grf_path)
         grf_filtered = lowpass(grf_filtered, rate, grf_cutoff_hz)
     times = np.linspace(t0, t1, n_instants)
-    spline = CubicSpline(kin.time_s, q_filtered, axis=0)
+    try:
+        spline = NotAKnotSpline(kin.time_s, q_filtered)
+    except ValueError as err:
+        raise ValueError(f"{kinematics_path}: {err}") from None
 
     def at(t, tt, values):
         return np.array([np.interp(t, tt, v) for v in values.T])
