@@ -40,6 +40,7 @@ def uncoupled():
     return problem, solve(problem, progress=False)
 
 
+@pytest.mark.slow
 def test_newton_matches_ipopt_on_the_default(uncoupled):
     problem, res = uncoupled
     cart, bw = problem.cartilage, res.body_weight_n

@@ -81,6 +81,7 @@ def test_foot_plates_are_told_apart_by_the_centre_of_pressure(emg_folder):
     assert d[r]["r"] < d[r]["l"] and d[left]["l"] < d[left]["r"]
 
 
+@pytest.mark.slow
 def test_emg_trial_tracking_lowers_the_error(emg_folder, tmp_path):
     summary = emg_walking(emg_folder, tmp_path, n_instants=21, weights=(10.0,), progress=False)
     assert all(e["instants_failed"] == 0 for e in summary["equilibrium"].values())
@@ -93,6 +94,7 @@ def test_emg_trial_tracking_lowers_the_error(emg_folder, tmp_path):
     assert len(lines) < 15 and any("hill_emg_w10" in line for line in lines)
 
 
+@pytest.mark.slow
 def test_default_trial_comparison(tmp_path):
     summary = hill_vs_ideal(tmp_path, n_instants=21, progress=False)
     for key in ("hill_rigid", "hill_rigid_dynamics", "hill_compliant", "hill_compliant_dynamics"):

@@ -188,6 +188,7 @@ def test_bad_curve_property_names_the_muscle(tmp_path):
         read_muscle_curves(osim)
 
 
+@pytest.mark.slow
 def test_millard_curves_match_opensim(shared_data):
     """Every right-side muscle's four Millard curves within 1e-3 of OpenSim's own values
     (the oracle's curves.csv, written by OpenSim from the same model)."""

@@ -471,6 +471,7 @@ def _hip_moment_arms(model, q_table, n_rows):
     return names, np.array(arms), np.array(switched)
 
 
+@pytest.mark.slow
 def test_hip_moment_arms_over_the_trial(subject01, ik):
     table, q_table = ik
     names, arms, switched = _hip_moment_arms(subject01, q_table, table.n_rows)

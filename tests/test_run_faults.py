@@ -71,6 +71,7 @@ def test_signal_mid_solve_stops_the_run_and_leaves_out_as_it_was(tmp_path, signu
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporary left
 
 
+@pytest.mark.slow
 def test_two_runs_on_one_out_give_one_whole_folder_and_one_clear_error(tmp_path):
     out = tmp_path / "run"
     first = _start(out, 600)
@@ -87,6 +88,7 @@ def test_two_runs_on_one_out_give_one_whole_folder_and_one_clear_error(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 
+@pytest.mark.slow
 def test_rerun_replaces_the_old_folder_instead_of_mixing(tmp_path):
     from problems import walking_default
 
