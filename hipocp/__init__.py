@@ -15,6 +15,8 @@ The package follows the data flow trial -> geometry -> NLP -> results:
   recomputed outside the NLP (:mod:`~hipocp.equilibrium`), labelled results
   (:mod:`~hipocp.results`), tables and meshes (:mod:`~hipocp.io`), figures (:mod:`~hipocp.plots`),
   small maths helpers (:mod:`~hipocp.vocab`) and muscle wrapping (:mod:`~hipocp.wrapping`);
+  a run's output folder and terminal summary (:mod:`~hipocp.report`) and the problem scripts'
+  shared options and exit codes (:mod:`~hipocp.cli`);
 * :mod:`hipocp.generic`: the embedded generic model, representative stance and cartilage;
 * :mod:`hipocp.opensim`: OpenSim models and files, read without the ``opensim`` package;
 * :mod:`hipocp.tlem`: the TLEM 2.0 muscle model;

@@ -6,14 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hipocp.muscles.walking import (
-    emg_walking,
-    hcf_change,
-    hill_vs_ideal,
-    major_muscles,
-    smoothness,
-    summary_lines,
-)
+from hipocp.muscles.measures import hcf_change, major_muscles, smoothness
+from hipocp.muscles.walking import emg_walking, hill_vs_ideal, summary_lines
 from hipocp.opensim.files import read_external_loads
 from hipocp.opensim.plates import foot_plates, write_external_loads
 from hipocp.problem import default_problem

@@ -12,5 +12,7 @@ are imported in one process).
   :mod:`~hipocp.opensim.wraps`: coordinates as OpenSim resolves them (defaults, couplers),
   wrapped paths, lengths and moment arms over many frames at once;
   :mod:`~hipocp.opensim.tables`: those in OpenSim's geometry table format;
-* :mod:`~hipocp.opensim.stance`: an OpenSim trial turned into the loads of one stance.
+* :mod:`~hipocp.opensim.stance`: an OpenSim trial turned into the loads of one stance;
+* :mod:`~hipocp.opensim.plates`: which force plate carries which foot, and an ExternalLoads
+  file for a plate.
 """
