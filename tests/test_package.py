@@ -216,3 +216,19 @@ def test_plain_pytest_runs_the_slow_tests_too():
     assert re.search(r'^markers = \[.*"slow:', text, re.M)
     assert addopts is None or "slow" not in addopts.group(1)
     assert "-m" not in (ROOT / ".ci" / "run").read_text().split("python -m pytest")[-1].split()
+
+
+SCRIPTS = sorted(p for p in (ROOT / "problems").glob("*.py") if p.name != "__init__.py")
+STILL_LONG = {"make_representative_stance.py"}  # its logic is moving into hipocp.generic
+
+
+@pytest.mark.parametrize("path", SCRIPTS, ids=[p.stem for p in SCRIPTS])
+def test_problem_scripts_are_thin(path):
+    """A problem script parses arguments, calls the library and writes: a ``main()``, a
+    ``__main__`` guard, and under 150 lines."""
+    text = path.read_text()
+    tree = ast.parse(text)
+    assert any(isinstance(n, ast.FunctionDef) and n.name == "main" for n in tree.body)
+    assert 'if __name__ == "__main__":' in text
+    if path.name not in STILL_LONG:
+        assert len(text.splitlines()) < 150, f"{path.name}: {len(text.splitlines())} lines"
