@@ -215,15 +215,21 @@ def outcome_code(*summaries: dict) -> int:
 
 
 class OnceFilter(logging.Filter):
-    """Let each distinct message through once: a warning repeated by every solve, stance or
-    worker of a run is printed the first time only."""
+    """Let each kind of message through once: a warning repeated by every instant, solve or
+    worker of a run is printed the first time only.
+
+    A kind is the message's template and the first thing it names (its first argument: the
+    file, model or object), so ``"%s: coordinates outside the ranges ..."`` about one source
+    is printed once even when the values it lists change from instant to instant.
+    """
 
     def __init__(self):
         super().__init__()
-        self.seen: set[tuple[int, str]] = set()
+        self.seen: set[tuple[int, str, str]] = set()
 
     def filter(self, record: logging.LogRecord) -> bool:
-        key = (record.levelno, record.getMessage())
+        args = record.args if isinstance(record.args, tuple) else ()
+        key = (record.levelno, str(record.msg), str(args[0]) if args else "")
         if key in self.seen:
             return False
         self.seen.add(key)

@@ -84,10 +84,15 @@ def test_repeated_warnings_are_printed_once(caplog):
         with caplog.at_level(logging.WARNING, logger="hipocp"):
             for _ in range(3):
                 log.warning("%s: takes its torque from %r", "loads.xml", "left_foot_torque_")
+            for value in (1.0, 2.0):  # the same kind about the same source, other values
+                log.warning("%s: outside its range: %s", "coordinates", value)
+            log.warning("%s: outside its range: %s", "other.mot", 3.0)  # another source
             log.warning("another message")
         messages = [r.getMessage() for r in caplog.records]
         assert messages == [
             "loads.xml: takes its torque from 'left_foot_torque_'",
+            "coordinates: outside its range: 1.0",
+            "other.mot: outside its range: 3.0",
             "another message",
         ]
     finally:
