@@ -1,7 +1,12 @@
 """Cartilage contact: the elastic-foundation model and the surfaces it works on.
 
-* :mod:`~hipocp.contact.foundation`: the cartilage data type, penetration, pressure laws and the
-  contact state (pressures, resultant) as CasADi or numpy expressions;
+* :mod:`~hipocp.contact.foundation`: the cartilage data type (per-face gap, local thickness,
+  local femoral geometry), penetration, pressure laws and the contact state (pressures,
+  resultant, moment about the head centre) as CasADi or numpy expressions;
+* :mod:`~hipocp.contact.pair`: the two-surface contact built from an acetabular and a femoral
+  articular surface (ray-cast gaps, local thicknesses), and thickness as geometry;
+* :mod:`~hipocp.contact.response`: the reduced model's answer to one head load;
+* :mod:`~hipocp.contact.inverse`: the contact-only step (the translation that carries a force);
 * :mod:`~hipocp.contact.surfaces`: segmented cartilage layers from any meshio format,
   separated, registered and measured;
 * :mod:`~hipocp.contact.checks`: checks and measurements of triangulated surfaces.

@@ -36,22 +36,22 @@ axes: a pelvis tilted or rotated in the scanner stays tilted; pass an explicit r
 (from anatomical landmarks) to correct it. A left hip needs a mirror (a matrix with determinant
 -1), which is accepted: the faces are then reversed so that the normals keep facing the head.
 
-**Reference configuration.** :func:`hipocp.contact.penetration` measures each face's
-penetration from its own distance to the head centre, :math:`|x_i - c_0|`, so a real,
-non-spherical surface is still congruent per face at zero translation (every face touches the
-head, less the radial clearance :math:`g`); the sphere fit only fixes the head centre. The
-clearance and the material defaults are those of :func:`hipocp.generic.cartilage.generic_cartilage`.
+**Reference configuration.** With the femoral-head layer (``head_path``) the cartilage is the
+two-surface contact of :func:`hipocp.contact.pair.contact_pair`: each acetabular articular
+face keeps its own gap to the femoral articular face along its normal (the pair's incongruity;
+a clearance is added only when ``clearance_m`` is given), its local thickness and the local
+femoral normal, so a non-spherical head carries a contact moment. Without it there is nothing
+to measure the gap from: every face is congruent with the head at zero translation, up to the
+uniform ``clearance_m`` (default 0), and the sphere fit only fixes the head centre.
 
-**Thickness.** With the femoral-head layer as well, the combined thickness of the elastic
-foundation is measured along the rays from the fitted head centre through the acetabular
-articular faces: acetabular layer (articular to bone-side sheet) plus femoral layer (bone-side
-to articular sheet), an area-weighted mean over the faces. Any gap between the two articular
-faces is not part of it (it is reported, and the radial clearance stays the generic one).
-This is the thickness of :func:`hipocp.generic.cartilage.generic_cartilage`: cartilage between
-the two subchondral bones. (The gap from the femoral articular face to the acetabular bone
-side, which counts the acetabular layer and the gap only, is reported as
-``fc_articular_to_ac_bone``.) Without the femoral layer the thickness is a parameter, by
-default the generic 4 mm.
+**Thickness.** With the femoral layer, the local combined thickness of every contact face is
+measured along its normal (:func:`hipocp.contact.pair.layer_thickness`): acetabular layer from
+the articular face back to its bone-side sheet, femoral layer from the femoral articular face
+on into the head to its bone-side sheet. ``layer_thickness_m`` also reports the radial
+measurements from the head centre (area-weighted means of the acetabular and femoral layers,
+their sum, the gap between the articular faces, negative where they overlap, and
+``fc_articular_to_ac_bone``). Without the femoral layer the thickness is a parameter, by default
+the generic 4 mm.
 """
 
 from __future__ import annotations
