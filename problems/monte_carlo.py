@@ -31,6 +31,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_instants(ap, default=14)
     ap.add_argument("--seed", type=int, default=0, help="sample stream (0)")
     cli.add_trial(ap)
+    cli.add_allow_implausible(ap)
     ap.add_argument(
         "--material-only",
         action="store_true",
@@ -47,7 +48,9 @@ def parse_args(argv=None) -> argparse.Namespace:
 def main(argv=None) -> dict:
     args = parse_args(argv)
     options = cluster_options(args)
-    problem = study_problem(args.trial, n_instants=args.instants)
+    problem = study_problem(
+        args.trial, n_instants=args.instants, allow_implausible=args.allow_implausible
+    )
     distributions = ContactDistributions()
     if args.material_only:
         from dataclasses import replace

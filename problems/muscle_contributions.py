@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from hipocp import cli
+from hipocp.folders import output_folder
 from hipocp.io import write_summary, write_table
 from hipocp.objectives import builtin_term
 from hipocp.solve import solve
@@ -35,6 +36,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     cli.add_instants(ap, default=101)
     cli.add_trial(ap)
+    cli.add_allow_implausible(ap)
     cli.add_mode(ap, default="coupled")
     cli.add_objective(ap, default="activation_cubed", why="as the paper's AnyBody model")
     ap.add_argument("--frame", choices=["pelvis", "femur"], default="femur")
@@ -65,7 +67,24 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 def main(argv=None) -> dict:
     args = parse_args(argv)
-    problem = study_problem(args.trial, n_instants=args.instants)
+    with output_folder(args.out) as out:  # checked now, swapped in for --out once complete
+        summary = _run(args, out)
+    s = summary
+    print(
+        f"{s['instants_solved']}/{s['n_instants']} instants solved ({s['objective']}, "
+        f"{s['mode']}); the contributions sum to the HCF within {s['max_sum_residual_bw']:.1e} BW"
+    )
+    for k in (1, 2):
+        muscles = ", ".join(s[f"criterion_{k}_muscles"]) or "none"
+        print(f"criterion {k} flags: {muscles}")
+    print(f"results in {args.out} (contributions_summary.json, contribution_flags.csv)")
+    return summary
+
+
+def _run(args, out: Path) -> dict:
+    problem = study_problem(
+        args.trial, n_instants=args.instants, allow_implausible=args.allow_implausible
+    )
     problem = problem.with_objective(builtin_term(args.objective)).with_mode(args.mode)
     res = solve(problem, progress=not args.no_progress)
     con = muscle_contributions(problem, res, frame=args.frame)
@@ -74,8 +93,6 @@ def main(argv=None) -> dict:
         "lever_mm": args.lever_mm,
         "min_net_fraction": args.min_net_fraction,
     }
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
     write_table(out / "contributions.csv", CONTRIBUTION_HEADER, contribution_rows(con, **flags))
     per_muscle = flag_summary(con, **flags)
     write_rows(out / "contribution_flags.csv", per_muscle)
@@ -92,17 +109,9 @@ def main(argv=None) -> dict:
         "criteria": flags,
         "criterion_1_muscles": [r["muscle"] for r in per_muscle if r["instants_criterion_1"]],
         "criterion_2_muscles": [r["muscle"] for r in per_muscle if r["instants_criterion_2"]],
+        "exit_code": cli.outcome_code(res.summary()),
     }
     write_summary(summary, out / "contributions_summary.json")
-    s = summary
-    print(
-        f"{s['instants_solved']}/{s['n_instants']} instants solved ({s['objective']}, "
-        f"{s['mode']}); the contributions sum to the HCF within {s['max_sum_residual_bw']:.1e} BW"
-    )
-    for k in (1, 2):
-        muscles = ", ".join(s[f"criterion_{k}_muscles"]) or "none"
-        print(f"criterion {k} flags: {muscles}")
-    print(f"results in {args.out} (contributions_summary.json, contribution_flags.csv)")
     return summary
 
 

@@ -20,6 +20,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from hipocp import cli
+from hipocp.folders import output_folder
 from hipocp.generic.cartilage import generic_cartilage
 from hipocp.io import write_results_sto, write_summary
 from hipocp.objectives import builtin_term
@@ -47,7 +48,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--cartilage", type=Path, help="acetabular cartilage mesh (STL, PLY, ...)")
     cli.add_instants(ap, default=101)
     cli.add_objective(ap, default="activation_squared", why="as OpenSim's static optimisation")
-    ap.add_argument("--threshold", type=float, default=10.0, help="stance threshold (N)")
+    ap.add_argument(
+        "--threshold", type=cli.bounded_float(0.0), default=10.0, help="stance threshold (N)"
+    )
     ap.add_argument(
         "--start", type=float, help="search for the stance from this time (s; default: the start)"
     )
@@ -61,12 +64,21 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     ap.add_argument(
         "--kinematics-cutoff",
-        type=float,
+        type=cli.bounded_float(0.0),
         default=6.0,
         help="low-pass cut-off of the kinematics (Hz); 0 for none",
     )
     ap.add_argument(
-        "--grf-cutoff", type=float, default=0.0, help="low-pass cut-off of the GRF (Hz); 0 for none"
+        "--grf-cutoff",
+        type=cli.bounded_float(0.0),
+        default=0.0,
+        help="low-pass cut-off of the GRF (Hz); 0 for none",
+    )
+    cli.add_allow_implausible(ap)
+    ap.add_argument(
+        "--fill-gaps",
+        action="store_true",
+        help="interpolate NaN or missing samples inside the stance instead of refusing them",
     )
     ap.add_argument("--quasi-static", action="store_true", help="leave out the leg's inertia")
     cli.add_progress(ap)
@@ -91,6 +103,8 @@ def build_problem(args) -> tuple[Problem, object]:
         start_s=args.start,
         end_s=args.end,
         passive_force=args.passive_force,
+        allow_implausible=args.allow_implausible,
+        fill_gaps=args.fill_gaps,
     )
     cartilage = None
     if args.mode != "rigid":
@@ -114,6 +128,17 @@ def build_problem(args) -> tuple[Problem, object]:
 
 def main(argv=None) -> dict:
     args = parse_args(argv)
+    with output_folder(args.out) as out:  # checked now, swapped in for --out once complete
+        summary = _run(args, out)
+    print("\n".join(summary_lines(summary, args.out)))
+    reserves = summary.get("max_abs_reserve_nm") or {}
+    if any(v is not None for v in reserves.values()):
+        name = max(reserves, key=lambda k: reserves[k] or 0.0)
+        print(f"largest reserve moment {reserves[name]:.3g} N·m ({name}; all in *reserves.csv)")
+    return summary
+
+
+def _run(args, out: Path) -> dict:
     problem, info = build_problem(args)
     others = [f"{a:g}-{b:g} s" for a, b in info.stances_found_s]
     print(
@@ -121,8 +146,6 @@ def main(argv=None) -> dict:
         f"{info.threshold_n:g} N between {info.search_window_s[0]:g} and "
         f"{info.search_window_s[1]:g} s: {', '.join(others)})"
     )
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
     progress = not args.no_progress
     if args.mode == "coupled":
         coupled = solve(problem, progress=progress)
@@ -135,11 +158,6 @@ def main(argv=None) -> dict:
         write_results_sto(res, out, prefix=f"{args.mode}_")
     summary["stance"] = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(info).items()}
     write_summary(summary, out / "summary.json")
-    print("\n".join(summary_lines(summary, out)))
-    reserves = summary.get("max_abs_reserve_nm") or {}
-    if any(v is not None for v in reserves.values()):
-        name = max(reserves, key=lambda k: reserves[k] or 0.0)
-        print(f"largest reserve moment {reserves[name]:.3g} N·m ({name}; all in *reserves.csv)")
     return summary
 
 

@@ -27,6 +27,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     cli.add_instants(ap, default=14)
     cli.add_trial(ap)
+    cli.add_allow_implausible(ap)
     ap.add_argument(
         "--criteria", nargs="+", default=list(CRITERIA), help=f"built-in objectives {CRITERIA}"
     )
@@ -47,7 +48,9 @@ def main(argv=None) -> list[dict]:
 
 def _run(args) -> list[dict]:
     options = cluster_options(args)
-    problem = study_problem(args.trial, n_instants=args.instants)
+    problem = study_problem(
+        args.trial, n_instants=args.instants, allow_implausible=args.allow_implausible
+    )
     store = ResultStore(args.out / "runs", plan={"problem": problem_fingerprint(problem)})
     with dask_client(options) as client:
         study = recruitment_study(

@@ -32,6 +32,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     cli.add_instants(ap, default=14)
     cli.add_trial(ap)
+    cli.add_allow_implausible(ap)
     cli.add_out(ap, default=ROOT / "results" / "sensitivity")
     cli.add_progress(ap)
     cli.add_no_figures(ap)
@@ -48,7 +49,9 @@ def main(argv=None) -> dict:
 
 def _run(args) -> dict:
     options = cluster_options(args)
-    problem = study_problem(args.trial, n_instants=args.instants)
+    problem = study_problem(
+        args.trial, n_instants=args.instants, allow_implausible=args.allow_implausible
+    )
     store = ResultStore(args.out / "runs", plan={"problem": problem_fingerprint(problem)})
     with dask_client(options) as client:
         study = sensitivity_study(

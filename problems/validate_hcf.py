@@ -52,6 +52,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     cli.add_instants(ap, default=101)
     cli.add_trial(ap)
+    cli.add_allow_implausible(ap)
     cli.add_mode(ap, default="coupled")
     cli.add_out(ap, default=ROOT / "results" / "validate_hcf")
     cli.add_progress(ap)
@@ -62,7 +63,9 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 def main(argv=None) -> dict:
     args = parse_args(argv)
-    problem = study_problem(args.trial, n_instants=args.instants).with_mode(args.mode)
+    problem = study_problem(
+        args.trial, n_instants=args.instants, allow_implausible=args.allow_implausible
+    ).with_mode(args.mode)
     bw = args.body_weight_n or problem.model.muscle_set.body_mass_kg * 9.81
     measured = read_measured_hcf(
         args.measured,

@@ -193,6 +193,41 @@ def _external_force(osim: OsimModel, forces, leg: set[str], side: str, source):
     return force
 
 
+def _plausible(osim, kin, q_all, grf_store, grf, window, force, *, allow, fill):
+    """Gaps refused or filled, then coordinate ranges, units and the GRF peak checked."""
+    from hipocp import plausibility as pl
+    from hipocp.vocab import GRAVITY_M_S2
+
+    names = list(q_all)
+    q = pl.gaps_in_window(
+        kin.time_s, np.column_stack([q_all[c] for c in names]), names, window,
+        source=kin.path, fill=fill,
+    )  # fmt: skip
+    q_all = {c: q[:, j] for j, c in enumerate(names)}
+    ids = [force.force_identifier, force.point_identifier, force.torque_identifier or "torque"]
+    labels = [f"{i}{a}" for i in ids for a in "xyz"]
+    values = pl.gaps_in_window(
+        grf_store.time_s, np.hstack(grf), labels, window, source=grf_store.path, fill=fill
+    )
+    inside = (kin.time_s >= window[0]) & (kin.time_s <= window[1])
+    rotational = {
+        c: v[inside]
+        for c, v in q_all.items()
+        if osim.coordinates[c].motion_type == "rotational" and inside.any()
+    }
+    ranges = {c: tuple(osim.coordinates[c].range) for c in rotational}
+    findings = pl.range_findings(kin.time_s[inside], rotational, ranges, source=kin.path)
+    if kin.in_degrees:
+        findings += pl.radian_like_findings(rotational, source=kin.path)
+    in_grf = (grf_store.time_s >= window[0]) & (grf_store.time_s <= window[1])
+    findings += pl.grf_findings(
+        values[in_grf, :3], osim.mass * GRAVITY_M_S2, grf_store.time_s[in_grf],
+        source=grf_store.path,
+    )  # fmt: skip
+    pl.enforce(findings, allow=allow)
+    return q_all, (values[:, :3], values[:, 3:6], values[:, 6:])
+
+
 def opensim_stance(
     model_path,
     kinematics_path,
@@ -213,6 +248,8 @@ def opensim_stance(
     time_range=None,
     start_s: float | None = None,
     end_s: float | None = None,
+    allow_implausible: bool = False,
+    fill_gaps: bool = False,
 ) -> tuple[MuscleSet, StanceLoads, StanceInfo]:
     """Prepare an OpenSim trial for :class:`hipocp.problem.Problem`.
 
@@ -222,6 +259,11 @@ def opensim_stance(
     between ``start_s`` and ``end_s`` (default: the whole kinematics) is taken.
     ``velocity_step_s`` is the half-step of the central difference of the path lengths that
     gives their rates (fibre velocities).
+
+    Before anything is prepared, the stance is checked (:mod:`hipocp.plausibility`): NaN or
+    gaps inside the stance window are refused (interpolated with ``fill_gaps``); rotational
+    coordinates far outside the model's ranges, radians labelled as degrees and a GRF peak
+    outside 0.3-5 body weights are refused unless ``allow_implausible``.
     """
     if side not in ("r", "l"):
         raise ValueError(f"side must be 'r' or 'l', got {side!r}")
@@ -254,15 +296,16 @@ def opensim_stance(
         raise ValueError(f"{external_loads_path}: {force.name} has no point identifier")
     t_grf = np.zeros_like(f_grf) if t_grf is None else t_grf
 
+    vertical = np.where(np.isnan(f_grf[:, 1]), np.inf, f_grf[:, 1])  # NaN ends no stance
     window = _search_window(kin.time_s, start_s, end_s, kinematics_path)
     found = stance_intervals(
-        grf_store.time_s, f_grf[:, 1], threshold_n=threshold_n, within=window, source=grf_path
+        grf_store.time_s, vertical, threshold_n=threshold_n, within=window, source=grf_path
     )
     if time_range is not None:
         t0, t1 = (float(t) for t in time_range)
     else:
         t0, t1 = detect_stance(
-            grf_store.time_s, f_grf[:, 1], threshold_n=threshold_n, within=window, source=grf_path
+            grf_store.time_s, vertical, threshold_n=threshold_n, within=window, source=grf_path
         )
     if len(found) > 1:
         log.info(
@@ -276,6 +319,10 @@ def opensim_stance(
             t0,
             t1,
         )
+    q_all, (f_grf, p_grf, t_grf) = _plausible(
+        osim, kin, q_all, grf_store, (f_grf, p_grf, t_grf), (t0, t1), force,
+        allow=allow_implausible, fill=fill_gaps,
+    )  # fmt: skip
     names = list(q_all)
     q_filtered = q_all_matrix = np.column_stack([q_all[c] for c in names])
     if kinematics_cutoff_hz is not None:

@@ -215,9 +215,14 @@ def problem_fingerprint(problem: Problem) -> str:
     return hashlib.sha256(cloudpickle.dumps(problem, protocol=5)).hexdigest()[:16]
 
 
-def study_problem(trial_csv=None, *, n_instants: int = 14) -> Problem:
+def study_problem(
+    trial_csv=None, *, n_instants: int = 14, allow_implausible: bool = False
+) -> Problem:
     """The default problem, or the generic model scaled to a trial table
-    (:func:`hipocp.trial.read_trial_csv`) with the generic cartilage."""
+    (:func:`hipocp.trial.read_trial_csv`) with the generic cartilage.
+
+    The table is checked first (:func:`hipocp.plausibility.check_trial`: angles, GRF); an
+    implausible one is refused unless ``allow_implausible``."""
     from dataclasses import replace
 
     from hipocp.problem import default_problem
@@ -226,9 +231,11 @@ def study_problem(trial_csv=None, *, n_instants: int = 14) -> Problem:
     if trial_csv is None:
         return problem
     from hipocp.generic.model import generic_model
+    from hipocp.plausibility import check_trial
     from hipocp.trial import read_trial_csv
 
     trial = read_trial_csv(trial_csv)
+    check_trial(trial, allow=allow_implausible, source=trial_csv)
     model = generic_model(height_m=trial.height_m, body_mass_kg=trial.body_mass_kg)
     return replace(problem, model=model, trial=trial, name=Path(trial_csv).stem)
 
