@@ -193,8 +193,9 @@ def _external_force(osim: OsimModel, forces, leg: set[str], side: str, source):
     return force
 
 
-def _plausible(osim, kin, q_all, grf_store, grf, window, force, *, allow, fill):
-    """Gaps refused or filled, then coordinate ranges, units and the GRF peak checked."""
+def _plausible(osim, kin, q_all, grf_store, grf, window, force, bodies, *, allow, fill):
+    """Gaps refused or filled, then the ranges and units of the coordinates of ``bodies``
+    (the pelvis and the modelled leg) and the GRF peak checked."""
     from hipocp import plausibility as pl
     from hipocp.vocab import GRAVITY_M_S2
 
@@ -210,10 +211,11 @@ def _plausible(osim, kin, q_all, grf_store, grf, window, force, *, allow, fill):
         grf_store.time_s, np.hstack(grf), labels, window, source=grf_store.path, fill=fill
     )
     inside = (kin.time_s >= window[0]) & (kin.time_s <= window[1])
+    used = {c for j in osim.joints if j.child.body in bodies for c in j.coordinates}
     rotational = {
         c: v[inside]
         for c, v in q_all.items()
-        if osim.coordinates[c].motion_type == "rotational" and inside.any()
+        if c in used and osim.coordinates[c].motion_type == "rotational" and inside.any()
     }
     ranges = {c: tuple(osim.coordinates[c].range) for c in rotational}
     findings = pl.range_findings(kin.time_s[inside], rotational, ranges, source=kin.path)
@@ -321,7 +323,7 @@ def opensim_stance(
         )
     q_all, (f_grf, p_grf, t_grf) = _plausible(
         osim, kin, q_all, grf_store, (f_grf, p_grf, t_grf), (t0, t1), force,
-        allow=allow_implausible, fill=fill_gaps,
+        leg | {pelvis_body}, allow=allow_implausible, fill=fill_gaps,
     )  # fmt: skip
     names = list(q_all)
     q_filtered = q_all_matrix = np.column_stack([q_all[c] for c in names])
