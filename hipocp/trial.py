@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hipocp.errors import InputError
 from hipocp.model import Model, leg_centre_of_mass, leg_pose
 from hipocp.vocab import GRAVITY_M_S2, rot_zxy
 
@@ -131,39 +132,74 @@ class Trial:
         )
 
 
+class TrialFileError(InputError):
+    """A trial table that cannot be read; the message names the file (and line, column)."""
+
+
 def read_trial_csv(path, *, name: str | None = None) -> Trial:
     """Read a trial table written by :func:`write_trial_csv` (angles in degrees).
 
     Header lines starting with ``#`` carry ``key: value`` metadata; ``body_mass_kg`` and
-    ``height_m`` are required.
+    ``height_m`` are required. Every problem with the file's contents raises
+    :class:`TrialFileError` naming the file and, where there is one, the line and column.
     """
     path = Path(path)
+    try:
+        return _read_trial_csv(path, name)
+    except TrialFileError:
+        raise
+    except ValueError as err:  # the Trial's own checks, or a decoding error
+        text = str(err) if not isinstance(err, UnicodeDecodeError) else "not a text file"
+        raise TrialFileError(text if text.startswith(str(path)) else f"{path}: {text}") from None
+
+
+def _read_trial_csv(path: Path, name: str | None) -> Trial:
     meta: dict[str, str] = {}
-    with path.open() as fh:
+    with path.open(encoding="utf-8") as fh:
         lines = fh.read().splitlines()
     body = []
-    for line in lines:
+    for number, line in enumerate(lines, start=1):
         if line.startswith("#"):
             key, _, value = line[1:].partition(":")
             meta[key.strip()] = value.strip()
         elif line.strip():
-            body.append(line)
-    rows = list(csv.reader(body))
-    if not rows:
-        raise ValueError(f"{path}: no table found")
-    header, data = rows[0], rows[1:]
+            body.append((number, line))
+    if not body:
+        raise TrialFileError(f"{path}: no table found")
+    (_, header_line), data = body[0], body[1:]
+    header = [c.strip() for c in next(csv.reader([header_line]))]
+    duplicated = sorted({c for c in header if header.count(c) > 1})
+    if duplicated:
+        raise TrialFileError(f"{path}: duplicate column(s) {duplicated}")
     for key in ("body_mass_kg", "height_m"):
         if key not in meta:
-            raise ValueError(f"{path}: header line '# {key}: ...' is missing")
-    try:
-        table = np.array([[float(x) if x.strip() else np.nan for x in r] for r in data])
-    except ValueError as err:
-        raise ValueError(f"{path}: a value is not a number ({err})") from None
+            raise TrialFileError(f"{path}: header line '# {key}: ...' is missing")
+        try:
+            float(meta[key])
+        except ValueError:
+            raise TrialFileError(f"{path}: '# {key}: {meta[key]}' is not a number") from None
+    if not data:
+        raise TrialFileError(f"{path}: the table has a header but no data rows")
+    table = np.full((len(data), len(header)), np.nan)
+    for i, (number, line) in enumerate(data):
+        cells = next(csv.reader([line]))
+        if len(cells) != len(header):
+            raise TrialFileError(
+                f"{path}: line {number} has {len(cells)} values, expected {len(header)}"
+            )
+        for j, cell in enumerate(cells):
+            if cell.strip():
+                try:
+                    table[i, j] = float(cell)
+                except ValueError:
+                    raise TrialFileError(
+                        f"{path}: line {number}, column {header[j]!r}: {cell!r} is not a number"
+                    ) from None
     values = {}
     for fname, cols in COLUMNS.items():
         missing = [c for c in cols if c not in header]
         if missing:
-            raise ValueError(f"{path}: missing column(s) {missing}")
+            raise TrialFileError(f"{path}: missing column(s) {missing}")
         block = table[:, [header.index(c) for c in cols]]
         if cols[0].endswith("_deg"):
             block = np.deg2rad(block)

@@ -47,6 +47,11 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     ap.add_argument("--patch-radius-mm", type=float, default=10.0, help="attachment patch radius")
     ap.add_argument("--tolerance-mm", type=float, default=5.0, help="attachment-to-surface limit")
+    ap.add_argument(
+        "--include-failed",
+        action="store_true",
+        help="export instants the solver did not solve too (refused by default)",
+    )
     cli.add_debug(ap)
     return ap.parse_args(argv)
 
@@ -67,6 +72,7 @@ def main(argv=None) -> dict:
         elements=elements or None,
         patch_radius_mm=args.patch_radius_mm,
         tolerance_mm=args.tolerance_mm,
+        include_failed=args.include_failed,
     )
     print(
         f"{summary['n_instants']} instants: hip load curves ({args.frame} frame, on the {args.on})"

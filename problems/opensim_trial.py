@@ -46,6 +46,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_mode(ap, default="coupled")
     cli.add_equilibrium(ap, default="leg")
     ap.add_argument("--cartilage", type=Path, help="acetabular cartilage mesh (STL, PLY, ...)")
+    ap.add_argument(
+        "--cartilage-units",
+        choices=["mm", "m"],
+        default="mm",
+        help="length unit of the cartilage mesh files (mm)",
+    )
     cli.add_instants(ap, default=101)
     cli.add_objective(ap, default="activation_squared", why="as OpenSim's static optimisation")
     ap.add_argument(
@@ -111,7 +117,7 @@ def build_problem(args) -> tuple[Problem, object]:
         if args.cartilage:
             from hipocp.contact.surfaces import cartilage_from_file
 
-            cartilage = cartilage_from_file(args.cartilage)
+            cartilage = cartilage_from_file(args.cartilage, units=args.cartilage_units)
         else:
             cartilage = generic_cartilage()
     problem = Problem(

@@ -21,6 +21,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from hipocp import cli
+from hipocp.folders import output_folder
 from hipocp.nlp import MODES
 from hipocp.problem import Problem, default_problem
 from hipocp.report import summary_lines, write_pair, write_single
@@ -60,17 +61,18 @@ def main(argv=None) -> dict:
     problem = tlem2_problem(args.tlem_dir, n_instants=args.instants)
     progress = not args.no_progress
     t0 = time.perf_counter()
-    if args.mode is None:
-        coupled = solve(problem, progress=progress)
-        uncoupled = solve(problem.with_mode("uncoupled"), progress=progress)
-        summary = write_pair(coupled, uncoupled, problem, args.out, figures=not args.no_figures)
-    else:
-        single = problem.with_mode(args.mode)
-        if args.mode == "rigid":  # no contact model: no pressures to report
-            single = replace(single, cartilage=None)
-        summary = write_single(
-            solve(single, progress=progress), args.out, figures=not args.no_figures
-        )
+    with output_folder(args.out) as out:  # checked now, swapped in for --out once complete
+        if args.mode is None:
+            coupled = solve(problem, progress=progress)
+            uncoupled = solve(problem.with_mode("uncoupled"), progress=progress)
+            summary = write_pair(coupled, uncoupled, problem, out, figures=not args.no_figures)
+        else:
+            single = problem.with_mode(args.mode)
+            if args.mode == "rigid":  # no contact model: no pressures to report
+                single = replace(single, cartilage=None)
+            summary = write_single(
+                solve(single, progress=progress), out, figures=not args.no_figures
+            )
     summary["wall_time_s"] = time.perf_counter() - t0
     print("\n".join(summary_lines(summary, args.out)))
     return summary

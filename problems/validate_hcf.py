@@ -16,6 +16,7 @@ import argparse
 from pathlib import Path
 
 from hipocp import cli
+from hipocp.folders import output_folder
 from hipocp.io import write_summary
 from hipocp.solve import solve
 from hipocp.studies.engine import study_problem
@@ -76,13 +77,14 @@ def main(argv=None) -> dict:
         axes=tuple(args.axes),
         stance_s=tuple(args.stance) if args.stance else None,
     )
-    res = solve(problem, progress=not args.no_progress)
-    metrics = validate_hcf(res, measured)
-    args.out.mkdir(parents=True, exist_ok=True)
-    if not args.no_figures:
-        save(plot_validation(res, measured, metrics), args.out / "validation.png")
-    report = {"measured": str(args.measured), "unit": args.unit, "mode": args.mode} | metrics
-    write_summary(report, args.out / "validation.json")
+    with output_folder(args.out) as out:  # checked now, swapped in for --out once complete
+        res = solve(problem, progress=not args.no_progress)
+        metrics = validate_hcf(res, measured)
+        if not args.no_figures:
+            save(plot_validation(res, measured, metrics), out / "validation.png")
+        report = {"measured": str(args.measured), "unit": args.unit, "mode": args.mode} | metrics
+        report["exit_code"] = cli.outcome_code(res.summary())
+        write_summary(report, out / "validation.json")
     r = report
     print(
         f"RMSE |HCF| {r['rmse_magnitude_bw']:.3f} BW (x {r['rmse_x_bw']:.3f}, y "

@@ -38,6 +38,12 @@ def parse_args(argv=None) -> argparse.Namespace:
         help="acetabular cartilage layer (STL/PLY/OBJ/VTK, mm, CT LPS frame) for the generic one",
     )
     ap.add_argument(
+        "--cartilage-units",
+        choices=["mm", "m"],
+        default="mm",
+        help="length unit of the cartilage mesh files (mm)",
+    )
+    ap.add_argument(
         "--femoral-cartilage",
         type=Path,
         help="femoral-head layer of the same hip (two-surface contact: per-face gap, thickness)",
@@ -58,7 +64,9 @@ def main(argv=None) -> dict:
         from hipocp.contact.surfaces import cartilage_from_file
 
         problem = problem.with_cartilage(
-            cartilage_from_file(args.cartilage, head_path=args.femoral_cartilage)
+            cartilage_from_file(
+                args.cartilage, head_path=args.femoral_cartilage, units=args.cartilage_units
+            )
         )
     if args.law != problem.cartilage.law:
         problem = problem.with_cartilage(replace(problem.cartilage, law=args.law))

@@ -351,3 +351,37 @@ def test_export_script_from_a_results_folder(rigid_default, tmp_path):
         main(
             ["--results", str(folder), "--prefix", "rigid_", "--out", str(out), "--frame", "tibia"]
         )
+
+
+def test_export_refuses_failed_instants_and_never_writes_nan(rigid_default, tmp_path, capsys):
+    from hipocp import cli
+    from hipocp.io import write_results
+    from problems.export_fe_loads import main
+
+    _, _, res = rigid_default
+    folder = tmp_path / "results"
+    write_results(res, folder, prefix="rigid_")
+    solver = folder / "rigid_solver.csv"
+    rows = solver.read_text().splitlines()
+    cells = rows[3].split(",")
+    cells[2], cells[3] = "0", "Ipopt: Maximum_Iterations_Exceeded"
+    rows[3] = ",".join(cells)
+    solver.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "fe"
+    argv = ["--results", str(folder), "--prefix", "rigid_", "--out", str(out)]
+    assert cli.run(main, argv) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "rigid_solver.csv: 1 of 9 instants were not solved (25 %" in err[0]
+    assert "--include-failed" in err[0] and not out.exists()
+    summary = main(argv + ["--include-failed"])
+    assert summary["n_instants"] == 9 and (out / "hip_loads.feb").is_file()
+    forces = folder / "rigid_muscle_forces.csv"
+    rows = forces.read_text().splitlines()
+    rows[2] = ",".join(rows[2].split(",")[:-1] + ["nan"])
+    forces.write_text("\n".join(rows) + "\n")
+    before = sorted(p.read_bytes() for p in out.rglob("*") if p.is_file())
+    assert cli.run(main, argv + ["--include-failed"]) == 3
+    assert "rigid_muscle_forces.csv: non-finite value at 12 % of stance" in capsys.readouterr().err
+    assert sorted(p.read_bytes() for p in out.rglob("*") if p.is_file()) == before
+    with pytest.raises(ValueError, match="non-finite value"):
+        fe._num(float("nan"))

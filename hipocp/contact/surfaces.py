@@ -569,7 +569,7 @@ def load_cartilage(
             raise ValueError(
                 f"{head_source if label == 'head' and head_source else source}: the {label} "
                 f"sphere fit has radius {radius * 1e3:.4g} mm, outside {lo * 1e3:g}-{hi * 1e3:g} "
-                f"mm; are the units right (units={units!r})?"
+                f"mm; are the units right (units={units!r}; scripts: --cartilage-units)?"
             )
     if head_path is not None:
         off = np.linalg.norm(centre - articular_fit[0])

@@ -9,11 +9,13 @@ given a bone surface, the muscle forces on it (:mod:`hipocp.export.loads`,
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import numpy as np
 
 from hipocp.export import loads as fe
+from hipocp.folders import output_folder
 from hipocp.io import read_table, write_summary
 from hipocp.results import Results
 
@@ -109,6 +111,32 @@ def read_results_folder(folder, prefix: str = "") -> tuple[Results, object]:
     return res, geometry
 
 
+def check_exportable(folder, prefix: str, res: Results, *, include_failed: bool) -> None:
+    """Refuse failed instants (``PREFIXsolver.csv``) unless ``include_failed``, and any
+    non-finite force: an FE model never receives ``nan``."""
+    folder = Path(folder)
+    solver = folder / f"{prefix}solver.csv"
+    if solver.exists():
+        with solver.open(newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        failed = [r for r in rows if r.get("solved") != "1"]
+        if failed and not include_failed:
+            shown = ", ".join(f"{float(r['stance_pct']):.0f} %" for r in failed[:5])
+            raise ValueError(
+                f"{solver}: {len(failed)} of {len(rows)} instants were not solved ({shown}"
+                f"{', ...' if len(failed) > 5 else ''}: {failed[0]['reason']}); export them "
+                "anyway with --include-failed"
+            )
+    for name, values in (("muscle_forces.csv", res.forces_n), ("hcf.csv", res.hcf_pelvis_n)):
+        bad = ~np.isfinite(values)
+        if bad.any():
+            k = int(np.argwhere(bad)[0][0])
+            raise ValueError(
+                f"{folder / (prefix + name)}: non-finite value at {res.stance_pct[k]:.0f} % of "
+                "stance; nothing exported"
+            )
+
+
 def export_loads(
     results_dir,
     out,
@@ -123,6 +151,7 @@ def export_loads(
     elements: list[str] | None = None,
     patch_radius_mm: float = 10.0,
     tolerance_mm: float = 5.0,
+    include_failed: bool = False,
 ) -> dict:
     """Write the FE loads of the solve in ``results_dir`` to ``out``; returns the summary.
 
@@ -138,13 +167,29 @@ def export_loads(
     loads : ``"point"`` (nearest nodes) or ``"distributed"`` (tractions over patches).
     elements : muscle elements or muscles to export (default: all that reach the bone).
     patch_radius_mm, tolerance_mm : attachment patch radius and attachment-to-surface limit.
+    include_failed : export instants the solver did not solve (``solver.csv``) too; refused
+        by default. A non-finite value is always refused: an FE input never holds ``nan``.
+
+    ``out`` is written whole: into a fresh folder beside it, swapped in when complete
+    (:func:`hipocp.folders.output_folder`).
     """
     fe.check_frame(frame)  # before any reading: a clear error for a wrong frame
     fe.check_frame(on, "body the force acts on")
     fe.check_frame(bone, "bone")
     res, geometry = read_results_folder(results_dir, prefix)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    check_exportable(results_dir, prefix, res, include_failed=include_failed)
+    with output_folder(out) as fresh:  # swapped in for ``out`` once complete
+        return _write_loads(
+            res, geometry, fresh, Path(out).absolute(), results_dir=results_dir, prefix=prefix,
+            frame=frame, on=on, mesh=mesh, mesh_unit=mesh_unit, bone=bone, loads=loads,
+            elements=elements, patch_radius_mm=patch_radius_mm, tolerance_mm=tolerance_mm,
+        )  # fmt: skip
+
+
+def _write_loads(
+    res, geometry, out: Path, final: Path, *, results_dir, prefix, frame, on, mesh, mesh_unit,
+    bone, loads, elements, patch_radius_mm, tolerance_mm,
+) -> dict:  # fmt: skip
     curves = fe.hip_load_curves(res, frame=frame, on=on)
     comment = f"hipocp hip loads from {results_dir} ({prefix}), {frame} frame, N and rad"
     written = [fe.write_febio_load_curves(curves, out / "hip_loads.feb", comment=comment)]
@@ -196,6 +241,6 @@ def export_loads(
                 for p in patches
             },
         }
-    summary["written"] = [str(p) for p in written]
+    summary["written"] = [str(final / p.relative_to(out)) for p in written]
     write_summary(summary, out / "summary.json")
     return summary

@@ -66,7 +66,10 @@ def _atomic_write(path: Path, text: str) -> Path:
 
 
 def _num(v: float) -> str:
-    return f"{float(v):.17g}"
+    value = float(v)
+    if value != value or abs(value) == float("inf"):
+        raise ValueError(f"refusing to write a non-finite value ({value}) into an FE input file")
+    return f"{value:.17g}"
 
 
 # --------------------------------------------------------------------------- hip load curves

@@ -64,6 +64,14 @@ def _body_frame(body: str) -> Frame:
     return Frame(body, body, np.zeros(3), np.eye(3))
 
 
+# geometric quantities that must be finite (a NaN is refused wherever it appears)
+_FINITE_TAGS = {
+    "location", "orientation", "translation", "location_in_parent", "orientation_in_parent",
+    "mass", "mass_center", "inertia", "max_isometric_force", "optimal_fiber_length",
+    "tendon_slack_length", "pennation_angle_at_optimal",
+}  # fmt: skip
+
+
 class _Reader:
     """Parsing state: the file (for messages) and the frames and coordinates seen so far."""
 
@@ -100,6 +108,10 @@ class _Reader:
             raise self.fail(f"{what}: <{tag}> {child.text.strip()!r} is not numbers") from None
         if n is not None and len(values) != n:
             raise self.fail(f"{what}: <{tag}> has {len(values)} numbers, expected {n}")
+        if any(v != v for v in values) or (
+            tag in _FINITE_TAGS and any(abs(v) == float("inf") for v in values)
+        ):
+            raise self.fail(f"{what}: <{tag}> {child.text.strip()!r} is not finite")
         return values
 
     def number(self, el: ET.Element, tag: str, *, what: str, default: float | None = None):

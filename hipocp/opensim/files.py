@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hipocp.errors import InputError
+
 # Header keys of the SIMM motion style, written "key value" rather than "key=value".
 _SIMM_KEYS = ("name", "datacolumns", "datarows", "range", "wrap", "keys", "enforce_loops")
 
@@ -32,6 +34,10 @@ def _close(name: str, options, n: int = 3) -> str:
     """`` (close: 'a', 'b')`` for a misspelt name, or nothing."""
     near = difflib.get_close_matches(name, list(options), n=n, cutoff=0.6)
     return f" (close: {', '.join(repr(c) for c in near)})" if near else ""
+
+
+class StorageFileError(InputError):
+    """An OpenSim table that cannot be read; the message names the file (and line, column)."""
 
 
 @dataclass(frozen=True)
@@ -128,13 +134,23 @@ def read_storage(path, *, require_in_degrees: bool = False) -> Storage:
 
     Raises
     ------
-    ValueError
-        On a missing ``endheader``, a column count that disagrees with ``nColumns`` /
-        ``datacolumns`` (time included) or a row count that disagrees with ``nRows`` /
-        ``datarows``, a non-numeric cell (file, line and column named), a row of the wrong
-        length, or times that do not increase (file and row named).
+    StorageFileError
+        (a ``ValueError``) on a missing ``endheader``, a column count that disagrees with
+        ``nColumns`` / ``datacolumns`` (time included) or a row count that disagrees with
+        ``nRows`` / ``datarows``, a non-numeric cell (file, line and column named), a row of
+        the wrong length, or times that do not increase (file and row named).
     """
     path = Path(path)
+    try:
+        return _read_storage(path, require_in_degrees)
+    except StorageFileError:
+        raise
+    except ValueError as err:
+        text = str(err)
+        raise StorageFileError(text if text.startswith(str(path)) else f"{path}: {text}") from None
+
+
+def _read_storage(path: Path, require_in_degrees: bool) -> Storage:
     lines = path.read_text(errors="replace").splitlines()
     try:
         end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")

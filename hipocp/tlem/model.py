@@ -170,11 +170,14 @@ class _Table:
     def number(self, line: int, row: dict[str, str], column: str) -> float:
         text = row.get(column, "")
         try:
-            return float(text)
+            value = float(text)
         except ValueError:
+            value = None
+        if value is None or not np.isfinite(value):
             raise ValueError(
-                f"{self.path.name}: line {line}: column {column!r}: {text!r} is not a number"
-            ) from None
+                f"{self.path.name}: line {line}: column {column!r}: {text!r} is not a finite number"
+            )
+        return value
 
     def vector(self, line: int, row: dict[str, str], prefix: str) -> np.ndarray:
         sep = " " if prefix else ""
@@ -260,7 +263,11 @@ def _read_lines(table: _Table) -> dict[str, list[_Element]]:
         if key not in points:
             points[key] = []
             order.append(key)
-        points[key].append((segment, table.vector(line, row, "")))
+        try:
+            xyz = table.vector(line, row, "")
+        except ValueError as err:
+            raise ValueError(f"{err} (muscle part {part!r}, element {element!r})") from None
+        points[key].append((segment, xyz))
     for part, element in order:
         parts.setdefault(part, []).append(_Element(part, element, tuple(points[(part, element)])))
     return parts
