@@ -13,6 +13,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
+from hipocp.errors import ImplausibleInputError
 from hipocp.generic.cartilage import generic_cartilage
 from hipocp.objectives import builtin_term
 from hipocp.opensim.stance import detect_stance, opensim_stance
@@ -274,8 +275,8 @@ def test_left_stance_is_mirrored_into_right_limb_frames(shared_data):
 
 
 def test_kinematics_outside_the_coordinate_ranges_are_named(shared_data, tmp_path, caplog):
-    """Knee flexion of the opposite sign (another model's convention): one warning naming the
-    coordinate and its ranges."""
+    """Knee flexion of the opposite sign (another model's convention): refused as implausible;
+    solved with ``allow_implausible``, with one warning naming the coordinate and its ranges."""
     model, kin, d = _paths(shared_data)
     lines = kin.read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader") + 1
@@ -290,15 +291,13 @@ def test_kinematics_outside_the_coordinate_ranges_are_named(shared_data, tmp_pat
         rows.append("\t".join(cells))
     flipped = tmp_path / "flipped_knee.mot"
     flipped.write_text("\n".join(lines[: start + 1] + rows) + "\n")
+    args = (model, flipped, d / "foot_floor_loads.xml")
+    kw = dict(grf_path=d / "subject01_walk1_grf.mot", n_instants=5, equilibrium="leg")
+    with pytest.raises(ImplausibleInputError, match=r"flipped_knee\.mot: knee_angle_r is 3"):
+        opensim_stance(*args, **kw)
+    caplog.clear()
     with caplog.at_level(logging.WARNING, logger="hipocp"):
-        opensim_stance(
-            model,
-            flipped,
-            d / "foot_floor_loads.xml",
-            grf_path=d / "subject01_walk1_grf.mot",
-            n_instants=5,
-            equilibrium="leg",
-        )
+        opensim_stance(*args, **kw, allow_implausible=True)
     notes = [r.getMessage() for r in caplog.records]
     ranges = [n for n in notes if "outside the ranges" in n]
     assert len(ranges) == 1
