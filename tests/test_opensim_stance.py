@@ -328,15 +328,21 @@ def test_rajagopal_model_with_the_tutorial_trial(shared_data, tmp_path, caplog):
     gait2392 trial, rigid with whole-leg equilibrium: the arms (absent from the trial) at their
     defaults with one warning; every instant solved with reserves near zero once the trial's
     knee angle is in the model's convention. As the trial comes (knee flexion negative, outside
-    the model's range) the range warning names the knee."""
+    the model's range) it is refused as implausible, and with ``allow_implausible`` the range
+    warning names the knee."""
     model = shared_data / "opensim-rajagopal-lai-uhlrich2023" / "RajagopalLaiUhlrich2023.osim"
     if not model.is_file():
         pytest.skip(f"{model} not found")
     d = shared_data / TRIAL
     loads = (d / "foot_floor_loads.xml", d / "subject01_walk1_grf.mot")
     kin = d / "subject01_walk1_ik.mot"
-    with caplog.at_level(logging.WARNING, logger="hipocp"):
+    with pytest.raises(ImplausibleInputError, match=r"walk1_ik\.mot: knee_angle_r is -"):
         opensim_stance(model, kin, loads[0], grf_path=loads[1], n_instants=3)
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        opensim_stance(
+            model, kin, loads[0], grf_path=loads[1], n_instants=3, allow_implausible=True
+        )
     ranges = [r.getMessage() for r in caplog.records if "outside the ranges" in r.getMessage()]
     assert len(ranges) == 1 and "knee_angle_r -" in ranges[0] and "(range 0 to 140)" in ranges[0]
     caplog.clear()
