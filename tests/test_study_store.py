@@ -153,3 +153,22 @@ def test_one_study_folder_takes_one_study_at_a_time(small, tmp_path):
         small, tmp_path / "mc", n_samples=1, distributions=MATERIAL_ONLY, progress=False
     )
     assert out.status == "complete"
+
+
+def test_interrupted_study_says_what_was_kept(small, tmp_path):
+    import signal
+
+    from hipocp.errors import Interrupted
+
+    def ctrl_c(key, value):
+        raise Interrupted(signal.SIGINT)
+
+    with pytest.raises(Interrupted) as err:
+        monte_carlo(
+            small, tmp_path, n_samples=3, distributions=MATERIAL_ONLY, progress=False,
+            on_result=ctrl_c,
+        )  # fmt: skip
+    assert err.value.exit_code == 130
+    assert err.value.kept == (
+        f"1 of 3 samples kept in {tmp_path / 'samples'}; run the same command again to resume"
+    )
