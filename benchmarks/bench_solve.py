@@ -30,6 +30,7 @@ sys.path.insert(0, str(ROOT))  # for problems/
 def run(problem):
     t0 = time.perf_counter()
     nlp = build_nlp(problem)
+    nlp.cold, nlp.warm  # noqa: B018 - the solvers are created on first use
     build = time.perf_counter() - t0
     res = solve(problem, nlp=nlp, progress=False)
     times = np.array([r.solve_time_s for r in res.records])
@@ -83,8 +84,7 @@ def main(argv=None):
             f"\nOpenSim tutorial, rigid, whole leg, 151 frames: preparation {prep:.2f} s, "
             f"build {r['build_s']:.2f} s, solve {r['total_s']:.3f} s "
             f"({r['median_ms']:.2f} ms median, {r['iterations']} iterations, {r['solved']} "
-            f"solved); OpenSim's own static optimisation: about 24 s "
-            "(docs/formulation.md section 9)"
+            f"solved); OpenSim itself on the same trial: benchmarks/bench_vs_opensim.py"
         )
     return rows
 
