@@ -31,6 +31,8 @@ def write_pair(
     summary = coupled.summary() | compare(coupled, uncoupled)
     summary["uncoupled"] = uncoupled.summary()
     summary["exit_code"] = outcome_code(summary, summary["uncoupled"])
+    if problem.cartilage is not None:
+        summary["contact"] = problem.cartilage.describe()
     if figures:
         from hipocp.plots import (
             plot_contact,

@@ -339,3 +339,12 @@ def test_contact_sweep_script(tmp_path):
     assert loose["max_contact_area_mm2"] < 0.5 * congruent["max_contact_area_mm2"]
     assert loose["max_head_translation_mm"] > 0.5  # past the clearance
     assert (tmp_path / "contact_sweep.md").read_text().count("\n") == 4
+
+
+def test_describe_states_the_clearance_and_the_gaps():
+    congruent = generic_cartilage(n_faces=500).describe()
+    assert congruent["clearance_mm"] == 0.0 and congruent["gap_mm"]["max"] == 0.0
+    assert congruent["spherical_head"] and congruent["poisson"] == 0.49
+    loose = analytic_cup(G, n_faces=500).describe()
+    assert loose["clearance_mm"] == pytest.approx(0.2)
+    assert loose["gap_mm"]["min"] == pytest.approx(0.2) and loose["thickness_mm"]["mean"] == 4.0

@@ -293,6 +293,36 @@ class Cartilage:
     def n_faces(self) -> int:
         return len(self.mesh.faces)
 
+    def describe(self) -> dict:
+        """What the contact is made of, in the report's units (for ``summary.json``): the
+        uniform clearance added (``clearance_mm``, 0 unless asked for), the per-face gaps and
+        local thicknesses (area-weighted mean, min, max), the material and whether the head is
+        spherical (no contact moment)."""
+        area = self.mesh.areas_m2
+        gap, h = self.face_gap_m * 1e3, self.face_h_m * 1e3
+
+        def stats(v):
+            return {
+                "mean": float(np.average(v, weights=area)),
+                "min": float(v.min()),
+                "max": float(v.max()),
+            }
+
+        return {
+            "name": self.name,
+            "n_faces": self.n_faces,
+            "articular_area_mm2": float(area.sum() * 1e6),
+            "head_radius_mm": self.head_radius_m * 1e3,
+            "clearance_mm": self.clearance_m * 1e3,
+            "gap_mm": stats(gap),
+            "thickness_mm": stats(h),
+            "modulus_mpa": self.modulus_pa / 1e6,
+            "poisson": self.poisson,
+            "k_aggregate_mpa": self.aggregate_modulus_pa / 1e6,
+            "law": self.law,
+            "spherical_head": self.spherical,
+        }
+
     def with_thickness(self, thickness_m: float) -> Cartilage:
         """The same surfaces with every local thickness scaled to the mean ``thickness_m`` (the
         material of the foundation only: the articular surfaces do not move; see
