@@ -111,6 +111,12 @@ def summary_lines(summary: dict, out=None) -> list[str]:
     if "wall_time_s" in s:
         timing += f", {s['wall_time_s']:.1f} s in all"
     lines.append(timing)
+    reserves = s.get("max_abs_reserve_nm") or {}
+    if isinstance(reserves, dict) and any(v is not None for v in reserves.values()):
+        name = max(reserves, key=lambda k: reserves[k] or 0.0)
+        lines.append(
+            f"largest reserve moment {reserves[name]:.3g} N·m ({name}; all in *reserves.csv)"
+        )
     if out is not None:
         lines.append(f"results in {out} (summary.json)")
     return lines

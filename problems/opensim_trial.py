@@ -21,11 +21,8 @@ from pathlib import Path
 
 from hipocp import cli
 from hipocp.folders import output_folder
-from hipocp.generic.cartilage import generic_cartilage
 from hipocp.io import write_results_sto, write_summary
-from hipocp.objectives import builtin_term
-from hipocp.opensim.stance import opensim_stance
-from hipocp.problem import Problem
+from hipocp.opensim.problem import opensim_problem, stance_line
 from hipocp.report import summary_lines, write_pair, write_single
 from hipocp.solve import solve
 
@@ -93,14 +90,26 @@ def parse_args(argv=None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
-def build_problem(args) -> tuple[Problem, object]:
-    muscles, stance, info = opensim_stance(
+def main(argv=None) -> dict:
+    args = parse_args(argv)
+    with output_folder(args.out) as out:  # checked now, swapped in for --out once complete
+        summary = _run(args, out)
+    print("\n".join(summary_lines(summary, args.out)))
+    return summary
+
+
+def _run(args, out: Path) -> dict:
+    problem, info = opensim_problem(
         args.model,
         args.kinematics,
         args.external_loads,
+        mode=args.mode,
+        objective=args.objective,
+        cartilage_path=args.cartilage,
+        cartilage_units=args.cartilage_units,
+        n_instants=args.instants,
         grf_path=args.grf,
         side=args.side,
-        n_instants=args.instants,
         threshold_n=args.threshold,
         kinematics_cutoff_hz=args.kinematics_cutoff or None,
         grf_cutoff_hz=args.grf_cutoff or None,
@@ -112,46 +121,7 @@ def build_problem(args) -> tuple[Problem, object]:
         allow_implausible=args.allow_implausible,
         fill_gaps=args.fill_gaps,
     )
-    cartilage = None
-    if args.mode != "rigid":
-        if args.cartilage:
-            from hipocp.contact.surfaces import cartilage_from_file
-
-            cartilage = cartilage_from_file(args.cartilage, units=args.cartilage_units)
-        else:
-            cartilage = generic_cartilage()
-    problem = Problem(
-        model=muscles,
-        trial=stance,
-        cartilage=cartilage,
-        mode=args.mode,
-        n_instants=args.instants,
-        terms=(builtin_term(args.objective),),
-        name=args.kinematics.stem,
-    ).with_options(reserve_weight=1e6)
-    return problem, info
-
-
-def main(argv=None) -> dict:
-    args = parse_args(argv)
-    with output_folder(args.out) as out:  # checked now, swapped in for --out once complete
-        summary = _run(args, out)
-    print("\n".join(summary_lines(summary, args.out)))
-    reserves = summary.get("max_abs_reserve_nm") or {}
-    if any(v is not None for v in reserves.values()):
-        name = max(reserves, key=lambda k: reserves[k] or 0.0)
-        print(f"largest reserve moment {reserves[name]:.3g} N·m ({name}; all in *reserves.csv)")
-    return summary
-
-
-def _run(args, out: Path) -> dict:
-    problem, info = build_problem(args)
-    others = [f"{a:g}-{b:g} s" for a, b in info.stances_found_s]
-    print(
-        f"stance {info.start_s:g}-{info.end_s:g} s ({info.side} side; stances above "
-        f"{info.threshold_n:g} N between {info.search_window_s[0]:g} and "
-        f"{info.search_window_s[1]:g} s: {', '.join(others)})"
-    )
+    print(stance_line(info))
     progress = not args.no_progress
     if args.mode == "coupled":
         coupled = solve(problem, progress=progress)

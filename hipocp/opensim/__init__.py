@@ -15,4 +15,6 @@ are imported in one process).
 * :mod:`~hipocp.opensim.stance`: an OpenSim trial turned into the loads of one stance;
 * :mod:`~hipocp.opensim.plates`: which force plate carries which foot, and an ExternalLoads
   file for a plate.
+* :mod:`~hipocp.opensim.problem`: an OpenSim trial as a hipocp problem (stance, cartilage,
+  objective).
 """
