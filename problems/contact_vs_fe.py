@@ -52,6 +52,11 @@ def parse_args(argv=None) -> argparse.Namespace:
         help="instant on which the modulus factor is fitted (first_peak); none: factor 1",
     )
     ap.add_argument("--modulus-factor", type=float, help="use this factor instead of fitting one")
+    ap.add_argument(
+        "--finished",
+        action="store_true",
+        help="read the FE results of finished runs in DIR/fe_runs instead of solving",
+    )
     return ap.parse_args(argv)
 
 
@@ -69,7 +74,7 @@ def main(argv=None) -> dict:
             raise SystemExit("--cartilage needs --femoral-cartilage (the rigid head surface)")
         size = None if args.size_mm is None else args.size_mm * 1e-3
         pair = file_pair(args.cartilage, args.femoral_cartilage, size_m=size)
-        hcf = stance_hcf(pair.cartilage, n_instants=args.instants)
+        hcf = stance_hcf(pair.stance_cartilage, n_instants=args.instants)
     instants = stance_instants((hcf**2).sum(axis=1) ** 0.5)
     rows, summary, _ = compare_stance(
         pair,
@@ -78,6 +83,7 @@ def main(argv=None) -> dict:
         calibrate_on=None if args.calibrate_on == "none" else args.calibrate_on,
         modulus_factor=args.modulus_factor,
         workdir=args.out / "fe_runs",
+        finished=args.finished,
     )
     summary["wall_time_s"] = time.perf_counter() - t0
     write_comparison(rows, summary, args.out)

@@ -152,11 +152,11 @@ def test_script_refuses_a_femoral_layer_alone(tmp_path):
 
 
 @needs_ccx
-def test_thin_bonded_layer_matches_the_closed_form():
+def test_thin_bonded_layer_matches_the_closed_form(tmp_path):
     from hipocp.contact.fe import loaded_area_m2
     from hipocp.contact.fe_verify import thin_layer_case
 
-    result, closed = thin_layer_case(size_m=1.0e-3)
+    result, closed = thin_layer_case(size_m=1.0e-3, workdir=tmp_path)
     # force balance: the load, the fixed side's reaction and the integrated pressure
     assert result.reaction_n == pytest.approx(result.force_on_head_n, rel=1e-4, abs=1e-3)
     assert result.info["contact_load_from_pressure_n"] == pytest.approx(200.0, rel=0.03)
@@ -168,3 +168,8 @@ def test_thin_bonded_layer_matches_the_closed_form():
     a10 = loaded_area_m2(result, 0.1 * closed["peak_pressure_pa"])
     assert a10 == pytest.approx(0.9 * closed["contact_area_m2"], rel=0.05)
     assert np.linalg.norm(result.pressure_centre_m[:2]) < 0.05e-3
+    # the finished run is read back, not solved again, with the same pressures and load
+    again, _ = thin_layer_case(size_m=1.0e-3, workdir=tmp_path, reuse=True)
+    assert np.isnan(again.wall_time_s)
+    assert again.node_pressure_pa == pytest.approx(result.node_pressure_pa)
+    assert again.load_n == pytest.approx(result.load_n)

@@ -78,6 +78,11 @@ class FEModel:
     spherical : bool
         The layers are spherical about ``centre_m`` (the generic pair): midside nodes of
         edges on a sphere are put on it, so that the faces are curved, not faceted.
+    adjust_m : float, optional
+        CalculiX's ``ADJUST`` of the contact pair: acetabular nodes closer to the head face
+        than this (penetrating ones for 0) are moved onto it, strain-free, before the load.
+        For segmented surfaces that touch at zero translation, where the two triangulations
+        interpenetrate by their chord sag; the start translation should then be zero.
     """
 
     cup: TetMesh
@@ -92,6 +97,7 @@ class FEModel:
     spring_n_per_m: float = 100.0
     rim_cos: float = 0.5
     spherical: bool = False
+    adjust_m: float | None = None
     name: str = "fe"
 
     def __post_init__(self):
@@ -259,7 +265,8 @@ def write_input(model: FEModel, load_n, path: Path) -> dict:
         "*SURFACE INTERACTION, NAME=FRICTIONLESS",
         "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR",
         f"{model.penalty / 1e6 / MM:.9g}",
-        "*CONTACT PAIR, INTERACTION=FRICTIONLESS, TYPE=SURFACE TO SURFACE",
+        "*CONTACT PAIR, INTERACTION=FRICTIONLESS, TYPE=SURFACE TO SURFACE"
+        + ("" if model.adjust_m is None else f", ADJUST={model.adjust_m * MM:.9g}"),
         "CUPART, HEADART",
         "*BOUNDARY",
         "CUPBONE, 1, 3",
@@ -385,6 +392,33 @@ def loaded_area_m2(result: FEResult, threshold_pa: float = 0.0) -> float:
     return float(tributary[result.node_pressure_pa > threshold_pa].sum())
 
 
+def read_finished(model: FEModel, workdir) -> FEResult:
+    """The result of a finished run in ``workdir`` of ``model`` (its meshes; the load is read
+    back from the deck), e.g. to evaluate another reduced model against it without solving
+    again. Raises ``FileNotFoundError`` when the folder holds no finished run."""
+    work = Path(workdir)
+    job, log = work / "contact", work / "ccx.log"
+    if not (log.is_file() and "Job finished" in log.read_text()):
+        raise FileNotFoundError(f"{work}: no finished CalculiX run")
+    lines = job.with_suffix(".inp").read_text().split("*CLOAD\n", 1)[1].splitlines()[:3]
+    load = -np.array([float(line.split(",")[2]) for line in lines])
+    with tempfile.TemporaryDirectory(prefix="hipocp_fe_read_") as tmp:
+        numbering = write_input(model, load, Path(tmp) / "contact.inp")
+    return _collect(model, load, job, numbering, float("nan"))
+
+
+def run_key(model: FEModel, load_n) -> str:
+    """Digest of what an FE solution depends on: the input deck written with the head at
+    its zero translation (the start translation only changes the path of the iterations)."""
+    import hashlib
+    from dataclasses import replace
+
+    with tempfile.TemporaryDirectory(prefix="hipocp_fe_key_") as tmp:
+        path = Path(tmp) / "key.inp"
+        write_input(replace(model, start_translation_m=(0.0, 0.0, 0.0)), load_n, path)
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
 def solve_fe(
     model: FEModel,
     load_n,
@@ -408,8 +442,9 @@ def solve_fe(
     timeout_s : float
         Wall-time limit of the ``ccx`` run.
     reuse : bool
-        With ``workdir``: when it already holds a finished run of the very same input deck,
-        read its results instead of solving again.
+        With ``workdir``: when it already holds a finished run of the same problem (same
+        :func:`run_key`: meshes, material, contact, load; the start may differ), read its
+        results instead of solving again.
 
     Raises
     ------
@@ -432,17 +467,19 @@ def solve_fe(
     try:
         job = work / "contact"
         inp = job.with_suffix(".inp")
-        previous = inp.read_text() if reuse and inp.is_file() else None
+        key = run_key(model, load)
         numbering = write_input(model, load, inp)
-        done = work / "ccx.log"
+        done, key_file = work / "ccx.log", work / "key.txt"
         if (
-            previous is not None
-            and previous == inp.read_text()
+            reuse
+            and key_file.is_file()
+            and key_file.read_text() == key
             and done.is_file()
             and "Job finished" in done.read_text()
             and job.with_suffix(".frd").is_file()
         ):
             return _collect(model, load, job, numbering, float("nan"))
+        key_file.unlink(missing_ok=True)
         t0 = time.perf_counter()
         run = subprocess.run(
             [exe, "-i", job.name],
@@ -458,7 +495,9 @@ def solve_fe(
         if run.returncode != 0 or "*ERROR" in log or "Job finished" not in log:
             tail = " | ".join(line.strip() for line in log.splitlines()[-6:] if line.strip())
             raise RuntimeError(f"{model.name}: ccx failed (exit {run.returncode}): {tail}")
-        return _collect(model, load, job, numbering, elapsed)
+        result = _collect(model, load, job, numbering, elapsed)
+        key_file.write_text(key)
+        return result
     finally:
         if tmp is not None and not keep:
             tmp.cleanup()

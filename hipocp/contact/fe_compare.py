@@ -73,7 +73,9 @@ class ContactMetrics:
     """Peak and mean pressure (Pa), contact area (m²), centre of pressure (m, pelvis frame)
     and head translation (m) of one contact solution; ``area_p10_m2`` is the area where the
     pressure exceeds a tenth of the peak (less sensitive than the contact area to the
-    low-pressure edge of the FE field)."""
+    low-pressure edge of the FE field); ``load_from_pressure_n`` is the integral of the
+    pressure field (for the FE, a measure of its discretisation: the force it carries is
+    ``force_on_head_n``)."""
 
     peak_pressure_pa: float
     mean_pressure_pa: float
@@ -82,6 +84,7 @@ class ContactMetrics:
     translation_m: np.ndarray
     force_on_head_n: np.ndarray
     area_p10_m2: float = float("nan")
+    load_from_pressure_n: float = float("nan")
 
 
 def reduced_at_force(cartilage: Cartilage, force_n, *, u0=None) -> ContactMetrics:
@@ -138,6 +141,7 @@ def fe_metrics(result) -> ContactMetrics:
         translation_m=result.translation_m,
         force_on_head_n=result.force_on_head_n,
         area_p10_m2=loaded_area_m2(result, 0.1 * result.peak_pressure_pa),
+        load_from_pressure_n=float(result.info["contact_load_from_pressure_n"]),
     )
 
 
@@ -192,6 +196,7 @@ def compare_row(name: str, index: int, reduced: ContactMetrics, fe: ContactMetri
             row[f"{label}_cop_{axis}_mm"] = m.pressure_centre_m[k] * 1e3
         row[f"{label}_translation_mm"] = float(np.linalg.norm(m.translation_m) * 1e3)
         row[f"{label}_force_n"] = float(np.linalg.norm(m.force_on_head_n))
+    row["fe_load_from_pressure_n"] = float(fe.load_from_pressure_n)
     for key in ("peak_pressure", "mean_pressure"):
         row[f"{key}_err_pct"] = 100 * (row[f"reduced_{key}_mpa"] / row[f"fe_{key}_mpa"] - 1)
     row["contact_area_err_pct"] = 100 * (
@@ -236,6 +241,8 @@ class Pair:
     spherical: bool
     description: str
     head_surface: object = None
+    adjust_m: float | None = None
+    stance_cartilage: Cartilage | None = None
 
 
 def generic_pair(
@@ -290,46 +297,61 @@ def file_pair(
     femoral_path,
     *,
     size_m: float | None = None,
-    modulus_pa: float = 12.0e6,
-    poisson: float = 0.49,
     frame="LPS",
     units: str = "mm",
 ) -> Pair:
     """A segmented pair: the acetabular layer elastic (tetrahedralised from its closed
     surface), the femoral articular face rigid (a 1 mm shell behind the part of it within
-    5 mm of the acetabular articular face). The reduced model
-    gets the same: the measured acetabular layer thickness and, as radial clearance, the
-    measured mean gap between the two articular faces (both from
-    :func:`hipocp.contact.surfaces.load_cartilage`; the femoral layer's own compliance is in
-    neither model)."""
+    5 mm of the acetabular articular face). Segmented layers touch at zero translation and
+    their two triangulations interpenetrate by the chord sag of their facets (tens of µm):
+    the FE removes that interpenetration before loading (``ADJUST=0``).
+
+    The reduced model is the two-surface cartilage of
+    :func:`hipocp.contact.surfaces.load_cartilage` (per-face gaps between the two articular
+    faces, no added clearance, its material) with, to match the rigid femoral face, each
+    face's local thickness the acetabular layer's alone (along the face normal to the
+    acetabular bone side). The stance HCF comes from the cartilage as ``load_cartilage``
+    gives it (``Pair.stance_cartilage``), so that the loads do not depend on this choice.
+    """
+    from hipocp.contact.checks import _submesh
     from hipocp.contact.fe_mesh import extrude_sheet, tetrahedralise
     from hipocp.contact.foundation import SurfaceMesh
+    from hipocp.contact.pair import cast_rays
     from hipocp.contact.surfaces import load_cartilage, read_surface
 
     imp = load_cartilage(cartilage_path, head_path=femoral_path, frame=frame, units=units)
-    measured = imp.layer_thickness_m
-    thickness, gap = measured["acetabular"], max(measured["gap"], 0.0)
-    cartilage = replace(
-        imp.cartilage,
-        thickness_m=thickness,
-        clearance_m=gap,
-        modulus_pa=modulus_pa,
-        poisson=poisson,
-    )
+    stance = imp.cartilage
     centre = imp.head_fit[0]
     rot = imp.rotation
-    hjc = np.asarray(cartilage.head_centre_m)
+    hjc = np.asarray(stance.head_centre_m)
 
     def register(points):
         return (points - centre) @ rot.T + hjc
 
     layer = read_surface(cartilage_path, units=units)
-    faces = layer.faces if np.linalg.det(rot) > 0 else layer.faces[:, ::-1]
+    flip = np.linalg.det(rot) < 0
+    faces = layer.faces[:, ::-1] if flip else layer.faces
     ac = SurfaceMesh(points_m=register(layer.points_m), faces=faces)
+    bone = _submesh(layer, imp.split.opposite_faces)
+    bone = SurfaceMesh(points_m=register(bone.points_m), faces=bone.faces)
+    t_ac, _, _ = cast_rays(
+        stance.face_x_m, -stance.mesh.normals, bone, max_distance=6e-3, forward=True
+    )
+    ok = np.isfinite(t_ac)
+    if ok.mean() < 0.5:
+        raise ValueError(
+            f"{cartilage_path}: the acetabular bone side is found behind only {ok.mean():.0%} "
+            "of the articular faces; cannot measure the local acetabular thickness"
+        )
+    area = stance.mesh.areas_m2
+    t_ac = np.where(ok, t_ac, np.median(t_ac[ok]))
+    thickness = float(np.average(t_ac, weights=area))
+    cartilage = replace(stance, face_thickness_m=t_ac, thickness_m=thickness, clearance_m=0.0)
     sheet = _near(imp.femoral_split.surface, imp.split.surface, margin_m=5.0e-3)
     outer = register(sheet.points_m)
     inner = hjc + (outer - hjc) * (1 - 1.0e-3 / np.linalg.norm(outer - hjc, axis=1))[:, None]
     fc = extrude_sheet(sheet.faces, inner, outer)
+    gap = stance.gap_m if stance.gap_m is not None else np.zeros(len(area))
     return Pair(
         name=str(cartilage_path),
         cartilage=cartilage,
@@ -337,10 +359,13 @@ def file_pair(
         head=tetrahedralise(fc, source=f"{femoral_path} (articular face)"),
         spherical=False,
         head_surface=SurfaceMesh(points_m=outer, faces=sheet.faces),
+        adjust_m=0.0,
+        stance_cartilage=stance,
         description=(
-            f"acetabular layer {cartilage_path} elastic ({thickness * 1e3:.2f} mm measured), "
-            f"femoral articular face {femoral_path} rigid; reduced clearance {gap * 1e3:.3f} mm "
-            f"(measured mean gap), E = {modulus_pa / 1e6:g} MPa, nu = {poisson:g}"
+            f"acetabular layer {cartilage_path} elastic (local thickness, mean "
+            f"{thickness * 1e3:.2f} mm), femoral articular face {femoral_path} rigid; reduced: "
+            f"per-face gaps (area-weighted mean {np.average(gap, weights=area) * 1e3:.3f} mm), "
+            f"no added clearance, E = {stance.modulus_pa / 1e6:g} MPa, nu = {stance.poisson:g}"
         ),
     )
 
@@ -383,7 +408,10 @@ def fe_start(pair: Pair, force_n) -> np.ndarray:
     """Start of the FE head translation: the reduced model's translation under ``force_n``
     (stated modulus), shifted along the load by the difference between the FE surfaces' first
     contact and the reduced clearance, so that the FE starts about as far into contact as the
-    reduced model ends (a start only: the FE equilibrium does not depend on it)."""
+    reduced model ends (a start only: the FE equilibrium does not depend on it). Zero for a
+    pair whose initial interpenetration is removed (``adjust_m``): its surfaces touch."""
+    if pair.adjust_m is not None:  # touching surfaces, their interpenetration removed
+        return np.zeros(3)
     u = reduced_at_force(pair.cartilage, force_n).translation_m
     e = -np.asarray(force_n, dtype=float) / np.linalg.norm(force_n)
     return u - e * (pair.cartilage.clearance_m - first_contact_m(pair, e))
@@ -404,6 +432,7 @@ def fe_model(pair: Pair, start_translation_m):
         penalty_thickness_m=c.thickness_m,
         start_translation_m=tuple(float(v) for v in start_translation_m),
         spherical=pair.spherical,
+        adjust_m=pair.adjust_m,
         name=pair.name,
     )
 
@@ -416,11 +445,14 @@ def compare_stance(
     calibrate_on: str | None = "first_peak",
     modulus_factor: float | None = None,
     workdir=None,
+    finished: bool = False,
     log=print,
 ) -> tuple[list[dict], dict, dict]:
     """Both models at the HCF of each named instant; returns the table rows, the summary and
     the FE results by instant name. FE runs are kept in ``workdir/<instant>`` (when given)
-    and reused when the input deck is unchanged.
+    and reused when the problem is unchanged. With ``finished``, the FE results are read from
+    the finished runs in ``workdir`` as they are, and both models are compared at the load
+    each run was solved for (which may differ from ``hcf_n`` if the stance has changed since).
 
     With ``modulus_factor`` given, it is used as is (fitted elsewhere; every instant is a
     validation instant). Otherwise, with ``calibrate_on`` an instant name, the factor is fitted
@@ -442,7 +474,15 @@ def compare_stance(
         order.remove(calibrate_on)
         order.insert(0, calibrate_on)
 
+    loads = {name: hcf_n[k] for name, k in instants.items()}
+
     def run_fe(name):
+        if finished:
+            from hipocp.contact.fe import read_finished
+
+            res = read_finished(fe_model(pair, np.zeros(3)), Path(workdir) / name)
+            loads[name] = res.load_n
+            return res
         # the start only: the stated modulus, so that the FE input does not depend on the
         # calibration and finished runs in ``workdir`` are reused
         start = fe_start(pair, hcf_n[instants[name]])
@@ -460,7 +500,7 @@ def compare_stance(
         fe_results[name] = run_fe(name)
         if name == calibrate_on and modulus_factor is None:
             factor = fit_modulus_factor(
-                pair.cartilage, hcf_n[instants[name]], fe_results[name].peak_pressure_pa
+                pair.cartilage, loads[name], fe_results[name].peak_pressure_pa
             )
             calibration |= {
                 "modulus_factor": factor,
@@ -471,7 +511,7 @@ def compare_stance(
     cart = with_modulus_factor(pair.cartilage, calibration["modulus_factor"])
     rows = []
     for name, k in instants.items():
-        reduced = reduced_at_force(cart, hcf_n[k])
+        reduced = reduced_at_force(cart, loads[name])
         rows.append(compare_row(name, k, reduced, fe_metrics(fe_results[name])))
     summary = summarise(rows, calibration)
     summary["pair"] = pair.description

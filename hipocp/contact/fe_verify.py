@@ -51,12 +51,14 @@ def thin_layer_case(
     poisson: float = 0.3,
     force_n: float = 200.0,
     workdir=None,
+    reuse: bool = False,
 ) -> tuple[FEResult, dict]:
     """Solve the thin-layer case with the FE route; return its result and the closed form.
 
     The layer is a disc of radius 1.1 a (a the closed-form contact radius) meshed with
     elements of about ``size_m``; the sphere is a rigid lens above it, started at 80 % of
-    the closed-form approach so that contact is closed from the first increment.
+    the closed-form approach so that contact is closed from the first increment. ``workdir``
+    and ``reuse`` are passed to :func:`~hipocp.contact.fe.solve_fe`.
     """
     nu = poisson
     k = modulus_pa * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
@@ -83,4 +85,4 @@ def thin_layer_case(
         start_translation_m=(0.0, 0.0, -0.8 * closed["approach_m"]),
         name="thin layer under a rigid sphere",
     )
-    return solve_fe(model, (0.0, 0.0, force_n), workdir=workdir), closed
+    return solve_fe(model, (0.0, 0.0, force_n), workdir=workdir, reuse=reuse), closed
