@@ -35,7 +35,7 @@ import shutil
 import subprocess
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -404,6 +404,16 @@ def read_finished(model: FEModel, workdir) -> FEResult:
     load = -np.array([float(line.split(",")[2]) for line in lines])
     with tempfile.TemporaryDirectory(prefix="hipocp_fe_read_") as tmp:
         numbering = write_input(model, load, Path(tmp) / "contact.inp")
+    # the start translation: the deck's first head node against the mesh's
+    first_head = numbering["n_cup_nodes"] + 1
+    text = job.with_suffix(".inp").read_text()
+    line = next(
+        row
+        for row in text.split("*NODE, NSET=NALL\n", 1)[1].splitlines()
+        if int(row.split(",")[0]) == first_head
+    )
+    start = np.array([float(v) for v in line.split(",")[1:4]]) / MM - model.head.points_m[0]
+    model = replace(model, start_translation_m=tuple(float(v) for v in start))
     return _collect(model, load, job, numbering, float("nan"))
 
 
@@ -411,7 +421,6 @@ def run_key(model: FEModel, load_n) -> str:
     """Digest of what an FE solution depends on: the input deck written with the head at
     its zero translation (the start translation only changes the path of the iterations)."""
     import hashlib
-    from dataclasses import replace
 
     with tempfile.TemporaryDirectory(prefix="hipocp_fe_key_") as tmp:
         path = Path(tmp) / "key.inp"
