@@ -173,3 +173,20 @@ def test_thin_bonded_layer_matches_the_closed_form(tmp_path):
     assert np.isnan(again.wall_time_s)
     assert again.node_pressure_pa == pytest.approx(result.node_pressure_pa)
     assert again.load_n == pytest.approx(result.load_n)
+
+
+def test_midside_nodes_follow_the_spheres_of_a_spherical_layer():
+    from hipocp.contact.fe import _quadratic
+
+    ac, _ = generic_layers(size_m=4e-3)
+    mesh = tetrahedralise(ac)
+    r = np.linalg.norm(mesh.points_m, axis=1)
+    for radial in (False, True):
+        pts, conn = _quadratic(mesh, np.zeros(3), radial)
+        ends = mesh.points_m[conn[:, [0, 1]]]
+        mid = pts[conn[:, 4]]
+        mean_r = 0.5 * np.linalg.norm(ends, axis=2).sum(axis=1)
+        on_sphere = np.abs(np.diff(r[conn[:, [0, 1]]], axis=1)[:, 0]) < 1e-12
+        assert np.linalg.norm(mid[on_sphere], axis=1) == pytest.approx(mean_r[on_sphere])
+        if radial:  # every edge, not only those on a sphere
+            assert np.linalg.norm(mid, axis=1) == pytest.approx(mean_r)

@@ -78,6 +78,10 @@ class FEModel:
     spherical : bool
         The layers are spherical about ``centre_m`` (the generic pair): midside nodes of
         edges on a sphere are put on it, so that the faces are curved, not faceted.
+    radial : bool
+        Put every midside node at the mean distance of its edge's ends from ``centre_m``
+        (segmented layers: their facets' chord sag, tens of µm, is of the order of the gap
+        between two touching surfaces and would otherwise make them interpenetrate).
     adjust_m : float, optional
         CalculiX's ``ADJUST`` of the contact pair: acetabular nodes closer to the head face
         than this (penetrating ones for 0) are moved onto it, strain-free, before the load.
@@ -97,6 +101,7 @@ class FEModel:
     spring_n_per_m: float = 100.0
     rim_cos: float = 0.5
     spherical: bool = False
+    radial: bool = False
     adjust_m: float | None = None
     name: str = "fe"
 
@@ -159,10 +164,13 @@ def sort_boundary(mesh: TetMesh, centre, *, articular: str, rim_cos: float = 0.5
     return (tet[art], local[art]), (tet[bone], local[bone])
 
 
-def _quadratic(mesh: TetMesh, centre=None) -> tuple[np.ndarray, np.ndarray]:
+def _quadratic(mesh: TetMesh, centre=None, radial: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Points and C3D10 connectivity of a linear tet mesh. Edges are straight, except, with
     ``centre``, those whose two ends are equally far from it (to 1e-9 relative): their
-    midside node goes onto that sphere (the generic layers are spherical)."""
+    midside node goes onto that sphere (the generic layers are spherical); with ``radial`` as
+    well, every edge's midside node goes to the mean distance of its ends, along the
+    direction of its midpoint (faces curved as a locally spherical surface about the centre,
+    for segmented layers)."""
     pairs = np.array([[0, 1], [1, 2], [2, 0], [0, 3], [1, 3], [2, 3]])
     edges = mesh.tets[:, pairs].reshape(-1, 2)
     key = np.sort(edges, axis=1)
@@ -172,9 +180,9 @@ def _quadratic(mesh: TetMesh, centre=None) -> tuple[np.ndarray, np.ndarray]:
         c = np.asarray(centre, dtype=float)
         ra = np.linalg.norm(mesh.points_m[unique[:, 0]] - c, axis=1)
         rb = np.linalg.norm(mesh.points_m[unique[:, 1]] - c, axis=1)
-        on = np.abs(ra - rb) <= 1e-9 * ra
+        on = np.ones(len(ra), dtype=bool) if radial else np.abs(ra - rb) <= 1e-9 * ra
         rel = mid[on] - c
-        mid[on] = c + rel * (ra[on] / np.linalg.norm(rel, axis=1))[:, None]
+        mid[on] = c + rel * (0.5 * (ra[on] + rb[on]) / np.linalg.norm(rel, axis=1))[:, None]
     points = np.concatenate([mesh.points_m, mid])
     conn = np.hstack([mesh.tets, len(mesh.points_m) + inverse.reshape(-1, 6)])
     return points, conn
@@ -198,9 +206,9 @@ def write_input(model: FEModel, load_n, path: Path) -> dict:
     """Write the CalculiX input deck; return the node numbering used to read the results."""
     centre = np.asarray(model.centre_m, dtype=float)
     shift = np.asarray(model.start_translation_m, dtype=float)
-    curve = centre if model.spherical else None
-    cup_pts, cup_conn = _quadratic(model.cup, curve)
-    head_pts, head_conn = _quadratic(model.head, curve)
+    curve = centre if (model.spherical or model.radial) else None
+    cup_pts, cup_conn = _quadratic(model.cup, curve, model.radial)
+    head_pts, head_conn = _quadratic(model.head, curve, model.radial)
     head_pts = head_pts + shift
     n_cup = len(cup_pts)
     pts = np.concatenate([cup_pts, head_pts]) * MM

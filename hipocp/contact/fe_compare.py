@@ -243,6 +243,7 @@ class Pair:
     head_surface: object = None
     adjust_m: float | None = None
     stance_cartilage: Cartilage | None = None
+    radial: bool = False
 
 
 def generic_pair(
@@ -360,6 +361,7 @@ def file_pair(
         spherical=False,
         head_surface=SurfaceMesh(points_m=outer, faces=sheet.faces),
         adjust_m=0.0,
+        radial=True,
         stance_cartilage=stance,
         description=(
             f"acetabular layer {cartilage_path} elastic (local thickness, mean "
@@ -433,6 +435,7 @@ def fe_model(pair: Pair, start_translation_m):
         start_translation_m=tuple(float(v) for v in start_translation_m),
         spherical=pair.spherical,
         adjust_m=pair.adjust_m,
+        radial=pair.radial,
         name=pair.name,
     )
 
