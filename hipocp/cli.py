@@ -204,6 +204,38 @@ def add_allow_implausible(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_input_checks(parser: argparse.ArgumentParser) -> None:
+    """``--allow-implausible`` and ``--fill-gaps`` (NaN or missing samples in the stance)."""
+    add_allow_implausible(parser)
+    parser.add_argument(
+        "--fill-gaps",
+        action="store_true",
+        help="interpolate NaN or missing samples inside the stance instead of refusing them",
+    )
+
+
+def add_cartilage_units(parser: argparse.ArgumentParser) -> None:
+    """``--cartilage-units``: the length unit of cartilage mesh files."""
+    parser.add_argument(
+        "--cartilage-units",
+        choices=["mm", "m"],
+        default="mm",
+        help="length unit of the cartilage mesh files (mm)",
+    )
+
+
+def add_cutoffs(parser: argparse.ArgumentParser, *, kinematics_hz: float = 6.0) -> None:
+    """``--kinematics-cutoff`` and ``--grf-cutoff``: low-pass cut-offs (Hz), 0 for none."""
+    for name, default in (("kinematics", kinematics_hz), ("grf", 0.0)):
+        parser.add_argument(
+            f"--{name}-cutoff",
+            type=bounded_float(0.0),
+            default=default,
+            help=f"low-pass cut-off of the {name.replace('grf', 'GRF')} (Hz); 0 for none "
+            f"({default:g})",
+        )
+
+
 def outcome_code(*summaries: dict) -> int:
     """Exit code of finished solves from their summaries (:meth:`Results.summary`):
     4 when an instant failed, 5 when all solved but reserves are flagged, else 0."""

@@ -43,17 +43,10 @@ def parse_args(argv=None) -> argparse.Namespace:
     cli.add_mode(ap, default="coupled")
     cli.add_equilibrium(ap, default="leg")
     ap.add_argument("--cartilage", type=Path, help="acetabular cartilage mesh (STL, PLY, ...)")
-    ap.add_argument(
-        "--cartilage-units",
-        choices=["mm", "m"],
-        default="mm",
-        help="length unit of the cartilage mesh files (mm)",
-    )
+    cli.add_cartilage_units(ap)
     cli.add_instants(ap, default=101)
     cli.add_objective(ap, default="activation_squared", why="as OpenSim's static optimisation")
-    ap.add_argument(
-        "--threshold", type=cli.bounded_float(0.0), default=10.0, help="stance threshold (N)"
-    )
+    ap.add_argument("--threshold", type=cli.bounded_float(0), default=10.0, help="GRF limit (N)")
     ap.add_argument(
         "--start", type=float, help="search for the stance from this time (s; default: the start)"
     )
@@ -65,24 +58,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         action="store_true",
         help="add the passive fibre force to the muscles (OpenSim's static optimisation omits it)",
     )
-    ap.add_argument(
-        "--kinematics-cutoff",
-        type=cli.bounded_float(0.0),
-        default=6.0,
-        help="low-pass cut-off of the kinematics (Hz); 0 for none",
-    )
-    ap.add_argument(
-        "--grf-cutoff",
-        type=cli.bounded_float(0.0),
-        default=0.0,
-        help="low-pass cut-off of the GRF (Hz); 0 for none",
-    )
-    cli.add_allow_implausible(ap)
-    ap.add_argument(
-        "--fill-gaps",
-        action="store_true",
-        help="interpolate NaN or missing samples inside the stance instead of refusing them",
-    )
+    cli.add_cutoffs(ap, kinematics_hz=6.0)
+    cli.add_input_checks(ap)
     ap.add_argument("--quasi-static", action="store_true", help="leave out the leg's inertia")
     cli.add_progress(ap)
     cli.add_no_figures(ap)

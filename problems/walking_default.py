@@ -37,12 +37,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         type=Path,
         help="acetabular cartilage layer (STL/PLY/OBJ/VTK, mm, CT LPS frame) for the generic one",
     )
-    ap.add_argument(
-        "--cartilage-units",
-        choices=["mm", "m"],
-        default="mm",
-        help="length unit of the cartilage mesh files (mm)",
-    )
+    cli.add_cartilage_units(ap)
     ap.add_argument(
         "--femoral-cartilage",
         type=Path,
