@@ -51,10 +51,12 @@ def _body(name, wraps=""):
     )
 
 
-def _cylinder(name="cyl", quadrant="all", translation="0 1 0", kind="WrapCylinder"):
+def _cylinder(
+    name="cyl", quadrant="all", translation="0 1 0", kind="WrapCylinder", axes="0.05 0.05 0.05"
+):
     dims = "<radius>0.05</radius><length>1</length>"
     if kind == "WrapEllipsoid":
-        dims = "<dimensions>0.05 0.05 0.05</dimensions>"
+        dims = f"<dimensions>{axes}</dimensions>"
     elif kind == "WrapSphere":
         dims = "<radius>0.05</radius>"
     return (
@@ -81,9 +83,9 @@ def _muscle(points, wraps=""):
     )
 
 
-def _pathwrap(obj="cyl", rng="-1 -1"):
+def _pathwrap(obj="cyl", rng="-1 -1", method="hybrid"):
     return (
-        f'<PathWrap name="pw"><wrap_object>{obj}</wrap_object><method>hybrid</method>'
+        f'<PathWrap name="pw"><wrap_object>{obj}</wrap_object><method>{method}</method>'
         f"<range>{rng}</range></PathWrap>"
     )
 
@@ -319,9 +321,168 @@ def test_coupler_without_its_function(tmp_path):
         _coupled_model(tmp_path, constraint_body="")
 
 
-def test_ellipsoid_wrapping_is_refused_naming_muscle_and_wrap(tmp_path):
-    model = _wrap_model(tmp_path, ground_wraps=_cylinder(kind="WrapEllipsoid"))
-    with pytest.raises(ValueError, match=r"muscle 'm' wraps over WrapEllipsoid 'cyl'"):
+# ---------------------------------------------------------------------------------------------
+# WrapEllipsoid
+# ---------------------------------------------------------------------------------------------
+
+AXES = (0.07, 0.04, 0.06)  # semi-axes of the test ellipsoid (m)
+
+
+def _ellipsoid_model(tmp_path, *, axes=AXES, quadrant="all", method="hybrid", ends=None):
+    """The hinge model with an ellipsoid at the hinge; ``ends``: origin (ground) and insertion
+    (link) relative to the hinge, default the planar ones of :func:`_wrap_model`."""
+    origin, insertion = ends or ((*ORIGIN, 0.0), (*INSERTION, 0.0))
+    points = _point("o", "/ground", f"{origin[0]} {1 + origin[1]} {origin[2]}") + _point(
+        "i", "/bodyset/link", f"{insertion[0]} {insertion[1] + 0.5} {insertion[2]}"
+    )
+    text = _document(
+        _body("link"),
+        _pin("pin", "q", "/ground", "/bodyset/link", "0 1 0", "0 0.5 0"),
+        _muscle(points, _pathwrap(method=method)),
+        ground_wraps=_cylinder(
+            kind="WrapEllipsoid", quadrant=quadrant, axes=" ".join(map(str, axes))
+        ),
+    )
+    path = tmp_path / f"ellipsoid_{quadrant}_{method}.osim"
+    path.write_text(text)
+    return read_osim(path)
+
+
+def _planar_ellipse_path(q: float) -> float:
+    """Shortest planar path from the origin round the ellipse x^2/A^2 + y^2/B^2 = 1 (the
+    ellipsoid's section by the hinge plane) to the rotated insertion, found independently:
+    every pair of tangent points (B px cos t + A py sin t = A B) joined either way round, the
+    arc by adaptive quadrature, the shortest of the eight feasible paths (or the chord when
+    it clears the ellipse)."""
+    from scipy.integrate import quad
+
+    big_a, big_b = AXES[0], AXES[1]
+    o = np.array(ORIGIN)
+    c, s = math.cos(q), math.sin(q)
+    i = np.array([c * INSERTION[0] - s * INSERTION[1], s * INSERTION[0] + c * INSERTION[1]])
+    line = np.linspace(0, 1, 20001)[:, None] * (i - o) + o
+    if (np.sum((line / [big_a, big_b]) ** 2, axis=1) >= 1).all():
+        return float(np.linalg.norm(i - o))
+
+    def tangents(p):
+        amp = math.hypot(big_b * p[0], big_a * p[1])
+        phase = math.atan2(big_a * p[1], big_b * p[0])
+        off = math.acos(big_a * big_b / amp)
+        return phase + off, phase - off
+
+    def point(t):
+        return np.array([big_a * math.cos(t), big_b * math.sin(t)])
+
+    def arc(t1, t2):
+        return quad(lambda t: math.hypot(big_a * math.sin(t), big_b * math.cos(t)), t1, t2)[0]
+
+    best = math.inf
+    for t_o in tangents(o):
+        for t_i in tangents(i):
+            forward = (t_i - t_o) % (2 * math.pi)
+            for sweep in (forward, forward - 2 * math.pi):
+                lo, hi = sorted((t_o, t_o + sweep))
+                total = (
+                    np.linalg.norm(point(t_o) - o) + arc(lo, hi) + np.linalg.norm(i - point(t_i))
+                )
+                best = min(best, float(total))
+    return best
+
+
+def test_ellipsoid_shaped_as_a_sphere_is_the_sphere(tmp_path):
+    """Equal semi-axes: the wrapping plane contains the centre, the path is WrapSphere's great
+    circle, in and out of the hinge plane."""
+    ends = ((-0.3, 0.2, 0.1), (0.3, -0.25, -0.12))
+    q = np.linspace(-0.6, 0.6, 121)
+    for kwargs in ({}, {"ends": ends}):
+        ell = _ellipsoid_model(tmp_path, axes=(R, R, R), **kwargs)
+        sphere = path_geometry(_sphere_like(tmp_path, ell), {"q": q}, ["m"], ["q"])
+        geo = path_geometry(ell, {"q": q}, ["m"], ["q"])
+        assert (geo.nodes["m"].n == 4).any() and (geo.nodes["m"].n == 2).any()
+        np.testing.assert_allclose(geo.lengths_m, sphere.lengths_m, atol=1e-12)
+        np.testing.assert_allclose(geo.moment_arms_m, sphere.moment_arms_m, atol=1e-12)
+
+
+def _sphere_like(tmp_path, model):
+    """The same model with the ellipsoid replaced by a WrapSphere of radius R."""
+    text = model.path.read_text()
+    start, end = text.index("<WrapEllipsoid"), text.index("</WrapEllipsoid>")
+    sphere = _cylinder(kind="WrapSphere")
+    path = tmp_path / f"sphere_of_{model.path.name}"
+    path.write_text(text[:start] + sphere + text[end + len("</WrapEllipsoid>") :])
+    return read_osim(path)
+
+
+def test_ellipsoid_in_its_plane_by_hand(tmp_path):
+    """Ends in the hinge plane, a principal plane of the ellipsoid: the path is the shortest
+    one round the elliptical section, computed independently; the moment arm is then the
+    derivative of that length."""
+    model = _ellipsoid_model(tmp_path)
+    q = np.linspace(-0.6, 1.2, 91)
+    geo = path_geometry(model, {"q": q}, ["m"], ["q"])
+    wrapped = geo.nodes["m"].n == 4
+    assert wrapped.sum() >= 20 and (~wrapped).sum() >= 20
+    expected = [_planar_ellipse_path(v) for v in q]
+    np.testing.assert_allclose(geo.lengths_m[:, 0], expected, atol=1e-9)
+    h = 1e-6
+    plus = path_geometry(model, {"q": q + h}, ["m"]).lengths_m[:, 0]
+    minus = path_geometry(model, {"q": q - h}, ["m"]).lengths_m[:, 0]
+    np.testing.assert_allclose(geo.moment_arms_m[:, 0, 0], -(plus - minus) / (2 * h), atol=1e-7)
+
+
+def test_ellipsoid_smooth_across_engagement(tmp_path):
+    """Where the segment starts to cut the ellipsoid the wrapped length meets the chord with
+    the same slope: the moment arm has no jump there."""
+    model = _ellipsoid_model(tmp_path)
+    q = np.linspace(-0.6, 0.6, 2401)
+    geo = path_geometry(model, {"q": q}, ["m"], ["q"])
+    wrapped = geo.nodes["m"].n == 4
+    switches = np.flatnonzero(np.diff(wrapped.astype(int)) != 0)
+    assert switches.size >= 1
+    arm = geo.moment_arms_m[:, 0, 0]
+    step = np.abs(np.diff(arm))
+    typical = np.median(step)
+    for k in switches:
+        assert step[k] < 5 * typical + 1e-6, (q[k], step[k], typical)
+
+
+def test_ellipsoid_quadrant_moves_only_paths_on_the_inactive_side(tmp_path):
+    """Off the hinge plane: where the unconstrained path passes on the active side the
+    quadrant changes nothing; where it passes on the other side the path is moved (OpenSim
+    mirrors its plane-defining surface point to the active side)."""
+    ends = ((-0.3, 0.2, 0.1), (0.3, -0.25, -0.12))
+    q = {"q": np.linspace(-0.6, 0.6, 61)}
+    free = path_geometry(_ellipsoid_model(tmp_path, ends=ends), q, ["m"], ["q"])
+    side = free.nodes["m"].x[:, 1:3, 0].mean(axis=1)  # the hinge (wrap centre) is at x = 0
+    wrapped = free.nodes["m"].n == 4
+    for quadrant, active in (("+x", side > 0), ("-x", side < 0)):
+        geo = path_geometry(_ellipsoid_model(tmp_path, quadrant=quadrant, ends=ends), q, ["m"])
+        same = ~wrapped | active
+        assert same.any() and (~same).any()
+        np.testing.assert_allclose(geo.lengths_m[same], free.lengths_m[same], atol=1e-12)
+        assert np.abs(geo.lengths_m[~same] - free.lengths_m[~same]).max() > 1e-3
+
+
+def test_ellipsoid_with_a_zero_or_negative_semi_axis(tmp_path):
+    model = _ellipsoid_model(tmp_path, axes=(0.07, 0.0, 0.06))
+    with pytest.raises(
+        ValueError, match=r"muscle 'm' wraps over WrapEllipsoid 'cyl' .*not all positive"
+    ):
+        path_geometry(model, {"q": np.zeros(2)}, ["m"])
+    with pytest.raises(
+        ValueError, match=r"WrapEllipsoid 'cyl' on 'ground': <dimensions> must hold 3 non-neg"
+    ):
+        _ellipsoid_model(tmp_path, axes=(0.07, -0.04, 0.06))
+
+
+def test_ellipsoid_unknown_quadrant(tmp_path):
+    with pytest.raises(ValueError, match=r"WrapEllipsoid 'cyl' on 'ground': unknown quadrant 'up'"):
+        _ellipsoid_model(tmp_path, quadrant="up")
+
+
+def test_ellipsoid_axial_method_is_refused(tmp_path):
+    model = _ellipsoid_model(tmp_path, method="axial")
+    with pytest.raises(ValueError, match=r"muscle 'm' wraps over WrapEllipsoid 'cyl'.*axial"):
         path_geometry(model, {"q": np.zeros(2)}, ["m"])
 
 

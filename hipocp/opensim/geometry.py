@@ -435,16 +435,19 @@ def _length_rate(path: MusclePath, nodes: Nodes, motion: CoordinateMotion, q) ->
 
 
 def _warn_inside(model, path: MusclePath, nodes: Nodes, frames, f: int) -> None:
-    """Warn when a path point lies inside a wrap cylinder or sphere (OpenSim then leaves the
-    segment straight: its ``insideRadius`` result), naming the muscle, point, wrap and frame
-    count."""
+    """Warn when a path point lies inside a wrap cylinder, sphere or ellipsoid (OpenSim then
+    leaves the segment straight: its ``insideRadius`` result), naming the muscle, point, wrap
+    and frame count."""
     for k, obj in enumerate(path.wraps):
         rot, origin = frames[obj.name]
-        r = float(obj.dimensions["radius"][0])
+        if obj.kind == "WrapEllipsoid":  # scaled to the unit sphere
+            scale, r = np.asarray(obj.dimensions["dimensions"], dtype=float), 1.0
+        else:
+            scale, r = np.ones(3), float(obj.dimensions["radius"][0])
         for j, pt in enumerate(path.muscle.path):
             sel = nodes.point == j
             x = np.sum(np.where(sel[..., None], nodes.x, 0.0), axis=1)
-            local = np.einsum("bji,bj->bi", rot, x - origin)
+            local = np.einsum("bji,bj->bi", rot, x - origin) / scale
             axes = 2 if obj.kind == "WrapCylinder" else 3  # radial distance, or from the centre
             inside = sel.any(axis=1) & (np.sum(local[:, :axes] ** 2, axis=1) < r * r)
             lo, hi = path.ranges[k]

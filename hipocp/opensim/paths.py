@@ -168,8 +168,9 @@ class MusclePath:
         self.model, self.muscle = model, m
         self.bodies = bodies
         self.wraps = [model.wrap_objects[w.wrap_object] for w in m.wraps]
-        for obj in self.wraps:
-            check_supported(obj, name, model.path)
+        self.methods = [w.method for w in m.wraps]
+        for obj, method in zip(self.wraps, self.methods, strict=True):
+            check_supported(obj, name, model.path, method=method)
         n_pts = len(m.path)
         self.ranges = [
             (
@@ -252,7 +253,7 @@ class MusclePath:
         a, c = nodes.x[:, :-1], nodes.x[:, 1:]
         local_a = _unrotate(rot, a - origin[:, None, :])
         local_c = _unrotate(rot, c - origin[:, None, :])
-        code, sigma, t1, t2, arc = wrap_segments(obj, local_a, local_c)
+        code, sigma, t1, t2, arc = wrap_segments(obj, local_a, local_c, method=self.methods[k])
         j = np.arange(self.n_max - 1)[None, :]
         same = (nodes.wrap[:, :-1] >= 0) & (nodes.wrap[:, :-1] == nodes.wrap[:, 1:])
         eligible = has[:, None] & (j >= start[:, None]) & (j < end[:, None]) & ~same
@@ -298,7 +299,7 @@ class MusclePath:
         far = 4.0 * max(max(v) for v in obj.dimensions.values())
         local_a = np.where(put[:, None], local_a, np.array([far, 0.0, 0.0]))
         local_c = np.where(put[:, None], local_c, np.array([0.0, far, 0.0]))
-        t1, t2, arc = wrap_over(obj, local_a, local_c, sigma)
+        t1, t2, arc = wrap_over(obj, local_a, local_c, sigma, method=self.methods[k])
         x1 = _rotate(rot, t1) + origin
         x2 = _rotate(rot, t2) + origin
         stored, f1, f2 = earlier

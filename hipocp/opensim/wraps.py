@@ -32,28 +32,43 @@ path over a sphere), the shorter way round; with a quadrant, the way whose arc p
 active side (OpenSim reaches it through its tangent-point flips), and a segment with an end on
 the active side that cuts the sphere must wrap.
 
-``WrapEllipsoid`` and ``WrapTorus`` are refused by :func:`check_supported` with an error naming
-the muscle and the wrap object.
+``WrapEllipsoid`` follows ``WrapEllipsoid::wrapLine`` (:mod:`hipocp.opensim.ellipsoid`).
+``WrapTorus`` is refused by :func:`check_supported` with an error naming the muscle and the wrap
+object, as is an ellipsoid with a semi-axis that is not positive.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from hipocp.opensim.ellipsoid import ellipsoid, wrap_ellipsoid
 from hipocp.opensim.model import WrapObject
 from hipocp.wrapping import helical_wrap
 
 NO_WRAP, WRAPPED, MANDATORY, INSIDE = 0, 1, 2, -1
-SUPPORTED = ("WrapCylinder", "WrapSphere")
+SUPPORTED = ("WrapCylinder", "WrapSphere", "WrapEllipsoid")
 
 
-def check_supported(obj: WrapObject, muscle: str, source) -> None:
-    """Raise a ValueError when ``obj`` is a wrap object type whose wrapping is not computed."""
+def check_supported(obj: WrapObject, muscle: str, source, *, method: str = "hybrid") -> None:
+    """Raise a ValueError when ``obj`` is a wrap object type whose wrapping is not computed
+    (or an ellipsoid with a semi-axis that is not positive, or wrapped by the axial method)."""
     if obj.kind not in SUPPORTED:
         raise ValueError(
             f"{source}: muscle {muscle!r} wraps over {obj.kind} {obj.name!r} (on body "
             f"{obj.body!r}); only {', '.join(SUPPORTED)} wrapping is computed. Remove the "
             "PathWrap or replace the wrap object with a cylinder"
+        )
+    if obj.kind == "WrapEllipsoid" and min(obj.dimensions["dimensions"]) <= 0:
+        raise ValueError(
+            f"{source}: muscle {muscle!r} wraps over WrapEllipsoid {obj.name!r} (on body "
+            f"{obj.body!r}) whose <dimensions> {obj.dimensions['dimensions']} are not all "
+            "positive; expected three semi-axes > 0 (m)"
+        )
+    if obj.kind == "WrapEllipsoid" and method == "axial":
+        raise ValueError(
+            f"{source}: muscle {muscle!r} wraps over WrapEllipsoid {obj.name!r} (on body "
+            f"{obj.body!r}) by the axial method, which is not computed; use <method>hybrid"
+            "</method> or midpoint in its PathWrap"
         )
 
 
@@ -235,19 +250,24 @@ def sphere(obj: WrapObject, a: np.ndarray, b: np.ndarray):
     )
 
 
-def wrap_segments(obj: WrapObject, a: np.ndarray, b: np.ndarray):
+def wrap_segments(obj: WrapObject, a: np.ndarray, b: np.ndarray, *, method: str = "hybrid"):
     """Whether and how the segments ``a -> b`` wrap (see :func:`cylinder`, :func:`sphere`)."""
     if obj.kind == "WrapCylinder":
         return cylinder(obj, a, b)
     if obj.kind == "WrapSphere":
         return sphere(obj, a, b)
+    if obj.kind == "WrapEllipsoid":
+        return ellipsoid(obj, a, b, method=method)
     raise ValueError(f"wrap object {obj.name!r}: {obj.kind} wrapping is not computed")
 
 
-def wrap_over(obj: WrapObject, a: np.ndarray, b: np.ndarray, sigma: np.ndarray):
+def wrap_over(
+    obj: WrapObject, a: np.ndarray, b: np.ndarray, sigma: np.ndarray, *, method: str = "hybrid"
+):
     """Tangent points and arc of segments known to wrap, winding ``sigma`` (complex-step safe).
 
     Where a row does not wrap, pass any end points outside the object; its values are unused.
+    ``method``: the PathWrap's method (it sets an ellipsoid's wrapping plane).
     """
     if obj.kind == "WrapCylinder":
         t_a, t_b, arc, _ = helical_wrap(a, b, float(obj.dimensions["radius"][0]), sigma)
@@ -255,4 +275,6 @@ def wrap_over(obj: WrapObject, a: np.ndarray, b: np.ndarray, sigma: np.ndarray):
     if obj.kind == "WrapSphere":
         t_a, t_b, arc, _ = _sphere_arc(a, b, float(obj.dimensions["radius"][0]), sigma)
         return t_a, t_b, arc
+    if obj.kind == "WrapEllipsoid":
+        return wrap_ellipsoid(obj, a, b, method=method)
     raise ValueError(f"wrap object {obj.name!r}: {obj.kind} wrapping is not computed")
