@@ -1,10 +1,168 @@
-"""Equilibrium residuals of the leg, recomputed outside the NLP in float64 (numpy only)."""
+r"""Leg equilibrium outside the NLP (numpy only): loads about the knee and ankle coordinates,
+d'Alembert loads of the leg's segments, and the equilibrium residuals recomputed in float64.
+
+Whole-leg equilibrium adds, for every coordinate :math:`q_k` distal to the hip, the moment
+equilibrium of the segments distal to that joint about its axis,
+
+.. math::
+
+    \sum_j r_{jk} f_j + Q_k + \text{reserve}_k = 0, \qquad r_{jk} = -\partial L_j/\partial q_k,
+
+    Q_k = \sum_{b \text{ distal}} \omega_k \cdot \big((p_b - c_k) \times F_b + M_b\big),
+
+with :math:`L_j` the path length of element :math:`j`, :math:`\omega_k` the unit joint axis
+(the angular velocity of the distal segment per unit :math:`\dot q_k`), :math:`c_k` the joint
+centre and :math:`(p_b, F_b, M_b)` the loads applied to the distal segments (ground reaction,
+gravity and, with inertia, the d'Alembert loads :math:`-m_b a_b` at the centre of mass and
+:math:`-(I_b \alpha_b + \omega_b \times I_b \omega_b)`). The same equations are what
+OpenSim's static optimisation imposes (there by generalised forces of its coordinates).
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from hipocp.trial import InstantLoads
+if TYPE_CHECKING:
+    from hipocp.model import LegPose, Model
+    from hipocp.trial import InstantLoads
+
+
+def vee(skew: np.ndarray) -> np.ndarray:
+    """The vector of a (nearly) skew-symmetric 3x3 matrix."""
+    return 0.5 * np.array(
+        [skew[2, 1] - skew[1, 2], skew[0, 2] - skew[2, 0], skew[1, 0] - skew[0, 1]]
+    )
+
+
+def segment_dynamics(
+    frames_at: Callable[[float], dict[str, tuple[np.ndarray, np.ndarray]]], t: float, dt: float
+) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Centre-of-mass acceleration, angular velocity and angular acceleration of segments.
+
+    Parameters
+    ----------
+    frames_at : ``t -> {segment: (rotation to ground, centre of mass in ground)}``.
+    t, dt : the time and the step of the central differences (s).
+
+    Returns
+    -------
+    dict
+        ``segment -> (a, omega, alpha)``, ground frame (m/s^2, rad/s, rad/s^2).
+    """
+    frames = [frames_at(t + i * dt) for i in (-2, -1, 0, 1, 2)]
+    out = {}
+    for b in frames[2]:
+        c = [f[b][1] for f in frames[1:4]]
+        r = [f[b][0] for f in frames]
+
+        def omega(i, r=r):  # angular velocity at sample i (1..3), ground frame
+            return vee((r[i + 1] - r[i - 1]) / (2 * dt) @ r[i].T)
+
+        out[b] = ((c[2] - 2 * c[1] + c[0]) / dt**2, omega(2), (omega(3) - omega(1)) / (2 * dt))
+    return out
+
+
+def dalembert_loads(
+    bodies: dict[str, tuple[float, np.ndarray, np.ndarray, np.ndarray]],
+    dynamics: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    point: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    r"""d'Alembert loads of segments: their sum, its moment about ``point``, and per segment.
+
+    Parameters
+    ----------
+    bodies : ``segment -> (mass, inertia about the centre of mass in the segment frame,
+        rotation segment to ground, centre of mass in ground)``.
+    dynamics : from :func:`segment_dynamics`.
+    point : where the total moment is taken (ground frame).
+
+    Returns
+    -------
+    force, moment, per_body
+        :math:`\sum -m_b a_b`, its moment about ``point`` plus
+        :math:`\sum -(I_b lpha_b + \omega_b 	imes I_b \omega_b)`, and ``segment -> (force,
+        couple)``; ground frame.
+    """
+    force, moment, per_body = np.zeros(3), np.zeros(3), {}
+    for b, (acc, w, alpha) in dynamics.items():
+        mass, inertia_local, r, com = bodies[b]
+        inertia = r @ inertia_local @ r.T
+        f_b = -mass * acc
+        m_b = -(inertia @ alpha + np.cross(w, inertia @ w))
+        force += f_b
+        moment += np.cross(com - point, f_b) + m_b
+        per_body[b] = (f_b, m_b)
+    return force, moment, per_body
+
+
+def joint_axes(pose: LegPose) -> dict[str, tuple[np.ndarray, np.ndarray, tuple[str, ...]]]:
+    """Axis (unit, pelvis frame), centre and distal segments of the knee and ankle coordinates.
+
+    Knee flexion turns the shank about the femur's -Z axis; ankle dorsiflexion turns the foot
+    about the shank's +Z axis (:func:`hipocp.model.leg_pose`).
+    """
+    return {
+        "knee_flexion": (-pose.rotation["femur"][:, 2], pose.origin_m["tibia"], ("tibia", "foot")),
+        "ankle_dorsiflexion": (pose.rotation["tibia"][:, 2], pose.origin_m["foot"], ("foot",)),
+    }
+
+
+def path_lengths(elements, pose: LegPose) -> np.ndarray:
+    """Polyline length (m) of every element's path at a pose (no wrapping)."""
+    out = np.empty(len(elements))
+    for j, m in enumerate(elements):
+        pts = np.array([pose.to_pelvis(p.segment, p.xyz_m) for p in m.path])
+        out[j] = np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()
+    return out
+
+
+def leg_moment_arms(
+    model: Model, hip_rad, knee_rad: float, ankle_rad: float, *, h: float = 1e-6
+) -> np.ndarray:
+    r"""Moment arms :math:`-\partial L_j / \partial q_k` (m) of every element the NLP sees
+    about each of ``model.extra_coordinates`` (rows), by central differences.
+
+    Wrapping surfaces of the hip-crossing segments move with the pelvis or the femur, so they
+    do not change these derivatives and are left out.
+    """
+    from hipocp.model import leg_pose
+
+    elements = model.all_muscles
+    q = {"knee_flexion": knee_rad, "ankle_dorsiflexion": ankle_rad}
+    rows = []
+    for c in model.extra_coordinates:
+        lengths = []
+        for sign in (1.0, -1.0):
+            qq = q | {c: q[c] + sign * h}
+            pose = leg_pose(model, hip_rad, qq["knee_flexion"], qq["ankle_dorsiflexion"])
+            lengths.append(path_lengths(elements, pose))
+        rows.append(-(lengths[0] - lengths[1]) / (2 * h))
+    return np.array(rows).reshape(len(model.extra_coordinates), len(elements))
+
+
+def coordinate_loads(
+    pose: LegPose,
+    coordinates: tuple[str, ...],
+    applied: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]],
+) -> np.ndarray:
+    r"""Generalised load :math:`Q_k` of loads applied to the leg on each coordinate.
+
+    ``applied``: ``(segment, point, force, couple)`` in the pelvis frame; only the loads on the
+    segments distal to a joint count for it.
+    """
+    axes = joint_axes(pose)
+    out = np.zeros(len(coordinates))
+    for k, c in enumerate(coordinates):
+        axis, centre, distal = axes[c]
+        total = np.zeros(3)
+        for segment, point, force, couple in applied:
+            if segment in distal:
+                total += np.cross(np.asarray(point) - centre, force) + np.asarray(couple)
+        out[k] = axis @ total
+    return out
 
 
 def equilibrium_residuals(
@@ -17,11 +175,14 @@ def equilibrium_residuals(
     head_centre_m: np.ndarray,
     reserve_nm: np.ndarray | None = None,
     crosses_hip: np.ndarray | None = None,
+    ligaments=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Net force (N) and net moment about the head centre (N·m) on the leg; zero at equilibrium.
 
     ``joint_force_n`` / ``joint_moment_nm`` are what the pelvis exerts on the femur through
-    the joint (the contact resultant, or the free reaction of the rigid mode).
+    the joint (the contact resultant, or the free reaction of the rigid mode). ``ligaments``
+    (a :class:`~hipocp.muscles.ligaments.LigamentSet`) adds its springs' tensions, recomputed
+    from the loads' attachments and the translation.
     """
     u = np.asarray(translation_m, dtype=float)
     centre = np.asarray(head_centre_m, dtype=float) + u
@@ -48,4 +209,61 @@ def equilibrium_residuals(
         + np.asarray(joint_moment_nm)
         + (np.zeros(3) if reserve_nm is None else np.asarray(reserve_nm))
     )
+    if ligaments is not None:
+        from hipocp.muscles.ligaments import ligament_forces
+
+        tension, e_lig = ligament_forces(
+            ligaments,
+            loads.ligament_pelvis_points_m,
+            loads.ligament_femur_points_m,
+            translation_m=u,
+        )
+        f_lig = e_lig * tension
+        force = force + f_lig.sum(axis=1)
+        moment = moment + np.cross(
+            loads.ligament_femur_points_m + u[:, None] - centre[:, None], f_lig, axis=0
+        ).sum(axis=1)
     return force, moment
+
+
+def net_joint_moments(loads: InstantLoads, *, centre_m=None) -> np.ndarray:
+    r"""Net internal moments (N·m) about the hip's flexion, adduction and internal-rotation axes
+    and about each extra coordinate: what the muscles and the joints' passive structures must
+    supply (inverse dynamics of the leg from the ground reaction, gravity and inertia).
+
+    Hip: :math:`-a \cdot M_{ext}` with :math:`M_{ext}` the moment of the external and
+    d'Alembert loads about ``centre_m`` (the hip centre, the pelvis origin by default) and
+    :math:`a` the axes of :func:`hipocp.model.hip_axes`; knee and ankle: :math:`-Q_k`. Positive
+    values are flexion, adduction, internal rotation, knee flexion, ankle dorsiflexion moments.
+    """
+    from hipocp.model import hip_axes
+
+    c = np.zeros(3) if centre_m is None else np.asarray(centre_m, dtype=float)
+    f_in = np.zeros(3) if loads.inertial_force_n is None else loads.inertial_force_n
+    m_in = np.zeros(3) if loads.inertial_couple_nm is None else loads.inertial_couple_nm
+    external = (
+        np.cross(loads.cop_m - c, loads.grf_n)
+        + loads.free_moment_nm
+        + np.cross(loads.leg_com_m - c, loads.leg_weight_n + f_in)
+        + m_in
+    )
+    hip = -hip_axes(loads.femur_rotation) @ external
+    extra = np.zeros(0) if loads.extra_loads_nm is None else -np.asarray(loads.extra_loads_nm)
+    return np.concatenate([hip, extra])
+
+
+def hip_muscle_moments(
+    loads: InstantLoads, forces_n: np.ndarray, crosses_hip: np.ndarray, *, centre_m=None
+) -> np.ndarray:
+    """Moments (N·m) of every element about the hip's flexion, adduction and rotation axes
+    (3 x M; zero for the elements that do not cross the hip), at the given forces."""
+    from hipocp.model import hip_axes
+
+    c = np.zeros(3) if centre_m is None else np.asarray(centre_m, dtype=float)
+    hip = np.asarray(crosses_hip, dtype=bool)
+    out = np.zeros((3, len(hip)))
+    p, s = loads.pelvis_points_m[:, hip], loads.leg_points_m[:, hip]
+    e = (p - s) / np.linalg.norm(p - s, axis=0)
+    moment = np.cross(s - c[:, None], e * np.asarray(forces_n)[hip], axis=0)
+    out[:, hip] = hip_axes(loads.femur_rotation) @ moment
+    return out

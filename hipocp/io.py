@@ -125,6 +125,46 @@ def write_results(res: Results, out_dir, *, prefix: str = "") -> list[Path]:
         for r in res.records
     ]
     written.append(write_table(out / f"{prefix}solver.csv", header, rows))
+    if res.net_joint_moments_nm is not None:
+        written += write_joint_moments(res, out, prefix=prefix)
+    return written
+
+
+def write_joint_moments(res: Results, out_dir, *, prefix: str = "") -> list[Path]:
+    """``joint_moments.csv``: the net internal joint moments (N·m and N·m/kg; positive hip
+    flexion, adduction, internal rotation, knee flexion, ankle dorsiflexion) from the loads;
+    ``hip_moment_shares.csv``: per instant and muscle part, its hip flexion and abduction
+    moments (N·m) and its share (%) of the muscles' total (:meth:`Results.hip_moment_shares_pct`).
+    """
+    out = Path(out_dir)
+    tcols, t = _time_columns(res)
+    mass = res.body_weight_n / 9.81
+    names = res.joint_moment_names
+    header = tcols + [f"{n}_nm" for n in names] + [f"{n}_nm_per_kg" for n in names]
+    values = np.column_stack([t, res.net_joint_moments_nm, res.net_joint_moments_nm / mass])
+    written = [write_table(out / f"{prefix}joint_moments.csv", header, values.tolist())]
+    shares = res.hip_moment_shares_pct()
+    rows = [
+        [
+            float(res.time_s[k]),
+            float(res.stance_pct[k]),
+            g,
+            float(res.hip_group_moments_nm[k, j, 0]),
+            float(-res.hip_group_moments_nm[k, j, 1]),
+            float(shares["flexion"][k, j]),
+            float(shares["abduction"][k, j]),
+        ]
+        for k in range(res.n_instants)
+        for j, g in enumerate(res.group_names)
+    ]
+    header = tcols + [
+        "muscle",
+        "hip_flexion_moment_nm",
+        "hip_abduction_moment_nm",
+        "hip_flexion_share_pct",
+        "hip_abduction_share_pct",
+    ]
+    written.append(write_table(out / f"{prefix}hip_moment_shares.csv", header, rows))
     return written
 
 

@@ -14,13 +14,18 @@ about the femur's Z axis by ``-knee``); ankle dorsiflexion positive (about the s
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hipocp.vocab import rot_z, rot_zxy
 
+if TYPE_CHECKING:
+    from hipocp.muscles.ligaments import LigamentSet
+
 SEGMENTS = ("pelvis", "femur", "tibia", "foot")
 LEG_SEGMENTS = ("femur", "tibia", "foot")
+LEG_COORDINATES = ("knee_flexion", "ankle_dorsiflexion")
 
 
 @dataclass(frozen=True)
@@ -71,7 +76,8 @@ class MuscleElement:
     ----------
     name : element name, unique in the model (e.g. ``"glmed_2"``).
     muscle : the anatomical muscle it belongs to (e.g. ``"gluteus_medius"``).
-    path : origin, via points and insertion, in order from the pelvis to the leg.
+    path : origin, via points and insertion, in order from proximal to distal (from the
+        pelvis for a hip-crossing element).
     pcsa_m2 : physiological cross-sectional area of the element, m^2 (> 0).
     wrap : optional cylinder the hip-crossing segment wraps around.
     """
@@ -90,15 +96,26 @@ class MuscleElement:
             )
         if len(self.path) < 2:
             raise ValueError(f"muscle element {self.name!r}: a path needs at least two points")
-        if self.path[0].segment != "pelvis":
-            raise ValueError(f"muscle element {self.name!r}: the path must start on the pelvis")
-        if all(p.segment == "pelvis" for p in self.path):
-            raise ValueError(f"muscle element {self.name!r}: the path never reaches the leg")
+        first = self.path[0].segment
+        if all(p.segment == first for p in self.path):
+            raise ValueError(
+                f"muscle element {self.name!r}: the path never leaves the {first} (it crosses "
+                "no joint)"
+                if first != "pelvis"
+                else f"muscle element {self.name!r}: the path never reaches the leg"
+            )
+
+    @property
+    def crosses_hip(self) -> bool:
+        """Whether the element starts on the pelvis (and so crosses the hip)."""
+        return self.path[0].segment == "pelvis"
 
     @property
     def crossing_index(self) -> int:
-        """Index of the first path point on the leg: the hip-crossing segment ends there."""
-        return next(i for i, p in enumerate(self.path) if p.segment != "pelvis")
+        """Index of the first path point off the first segment: for a hip-crossing element,
+        the hip-crossing segment ends there."""
+        first = self.path[0].segment
+        return next(i for i, p in enumerate(self.path) if p.segment != first)
 
 
 @dataclass(frozen=True)
@@ -114,6 +131,8 @@ class MuscleSet:
     body_mass_kg : the subject's mass (body weight scales the NLP).
     extra_coordinates : joint coordinates below the hip whose moment equilibrium is also
         imposed (whole-leg equilibrium), in the order of ``InstantLoads.extra_arms_m`` rows.
+    ligaments : hip capsule ligaments (:mod:`hipocp.muscles.ligaments`), or ``None``; their
+        attachments at each instant come with the loads.
     """
 
     name: str
@@ -124,6 +143,7 @@ class MuscleSet:
     crosses_hip: np.ndarray
     body_mass_kg: float
     extra_coordinates: tuple[str, ...] = ()
+    ligaments: LigamentSet | None = None
 
     def __post_init__(self):
         m = len(self.muscle_names)
@@ -147,10 +167,18 @@ class MuscleSet:
 
 @dataclass(frozen=True)
 class Segment:
-    """Mass properties of a leg segment: mass (kg) and centre of mass in its own frame (m)."""
+    """Mass properties of a leg segment: mass (kg), centre of mass in its own frame (m) and
+    the radii of gyration (m) about axes through the centre of mass parallel to the segment
+    frame's X, Y and Z axes (principal axes; zero inertia when omitted)."""
 
     mass_kg: float
     com_m: tuple[float, float, float]
+    gyration_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @property
+    def inertia_kgm2(self) -> np.ndarray:
+        """Inertia tensor about the centre of mass, segment frame (kg m^2)."""
+        return self.mass_kg * np.diag(np.asarray(self.gyration_m, dtype=float) ** 2)
 
 
 @dataclass(frozen=True)
@@ -165,6 +193,11 @@ class Model:
     tibia_length_m : knee joint centre to ankle joint centre.
     segments : mass properties of ``femur``, ``tibia`` and ``foot``.
     muscles : the hip-crossing muscle elements.
+    leg_muscles : elements that cross the knee or ankle but not the hip (vasti, triceps surae,
+        ...); they enter only the moment equilibrium about ``extra_coordinates``.
+    extra_coordinates : joint coordinates below the hip whose moment equilibrium is imposed
+        (whole-leg equilibrium): any of ``"knee_flexion"`` and ``"ankle_dorsiflexion"``.
+    ligaments : hip capsule ligaments between pelvis and femur, or ``None``.
     specific_tension_pa : maximum isometric stress; ``f_max = specific_tension * pcsa``.
     foot_points_m : named points of the foot frame (``heel``, ``toe``, ...), for trials.
     """
@@ -178,9 +211,12 @@ class Model:
     muscles: tuple[MuscleElement, ...]
     specific_tension_pa: float = 1.0e6
     foot_points_m: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    leg_muscles: tuple[MuscleElement, ...] = ()
+    extra_coordinates: tuple[str, ...] = ()
+    ligaments: LigamentSet | None = None
 
     def __post_init__(self):
-        names = [m.name for m in self.muscles]
+        names = [m.name for m in self.muscles + self.leg_muscles]
         duplicated = sorted({n for n in names if names.count(n) > 1})
         if duplicated:
             raise ValueError(f"model {self.name!r}: duplicate muscle element names {duplicated}")
@@ -189,27 +225,64 @@ class Model:
         missing = [s for s in LEG_SEGMENTS if s not in self.segments]
         if missing:
             raise ValueError(f"model {self.name!r}: missing mass properties for {missing}")
+        off_hip = [m.name for m in self.muscles if not m.crosses_hip]
+        if off_hip:
+            raise ValueError(
+                f"model {self.name!r}: muscles {off_hip[:3]} do not start on the pelvis; "
+                "put elements that do not cross the hip in leg_muscles"
+            )
+        on_hip = [m.name for m in self.leg_muscles if m.crosses_hip]
+        if on_hip:
+            raise ValueError(
+                f"model {self.name!r}: leg_muscles {on_hip[:3]} start on the pelvis; hip-crossing "
+                "elements belong in muscles"
+            )
+        unknown = [c for c in self.extra_coordinates if c not in LEG_COORDINATES]
+        if unknown:
+            raise ValueError(
+                f"model {self.name!r}: unknown extra coordinates {unknown}; expected any of "
+                f"{LEG_COORDINATES}"
+            )
+
+    @property
+    def all_muscles(self) -> tuple[MuscleElement, ...]:
+        """Every element the NLP sees: the hip-crossing ones, then (whole leg only) the others."""
+        return self.muscles + (self.leg_muscles if self.extra_coordinates else ())
 
     @property
     def muscle_names(self) -> list[str]:
-        return [m.name for m in self.muscles]
+        return [m.name for m in self.all_muscles]
 
     @property
     def muscle_set(self) -> MuscleSet:
-        """The model's muscles as the NLP sees them (every element crosses the hip)."""
+        """The model's muscles as the NLP sees them (``crosses_hip`` marks the hip-crossing)."""
         return MuscleSet(
             name=self.name,
             muscle_names=tuple(self.muscle_names),
-            muscle_groups=tuple(m.muscle for m in self.muscles),
+            muscle_groups=tuple(m.muscle for m in self.all_muscles),
             pcsa_m2=self.pcsa_m2,
             f_max_n=self.f_max_n,
-            crosses_hip=np.ones(len(self.muscles), dtype=bool),
+            crosses_hip=np.array([m.crosses_hip for m in self.all_muscles]),
             body_mass_kg=self.body_mass_kg,
+            extra_coordinates=self.extra_coordinates,
+            ligaments=self.ligaments,
         )
+
+    def hip_only(self) -> Model:
+        """The same model with equilibrium of the hip alone (no knee or ankle muscles)."""
+        return replace(self, extra_coordinates=())
+
+    def without_ligaments(self) -> Model:
+        """The same model without its hip capsule ligaments."""
+        return replace(self, ligaments=None)
+
+    def whole_leg(self, coordinates: tuple[str, ...] = LEG_COORDINATES) -> Model:
+        """The same model with moment equilibrium about ``coordinates`` too."""
+        return replace(self, extra_coordinates=tuple(coordinates))
 
     @property
     def pcsa_m2(self) -> np.ndarray:
-        return np.array([m.pcsa_m2 for m in self.muscles])
+        return np.array([m.pcsa_m2 for m in self.all_muscles])
 
     @property
     def f_max_n(self) -> np.ndarray:
@@ -238,17 +311,20 @@ class Model:
                 return None
             return replace(w, centre_m=tuple(ls * c for c in w.centre_m), radius_m=w.radius_m * ls)
 
-        muscles = tuple(
-            replace(
+        def muscle(m: MuscleElement) -> MuscleElement:
+            return replace(
                 m,
                 path=tuple(point(p) for p in m.path),
                 pcsa_m2=m.pcsa_m2 * ms / ls,
                 wrap=wrap(m.wrap),
             )
-            for m in self.muscles
-        )
+
+        muscles = tuple(muscle(m) for m in self.muscles)
+        leg_muscles = tuple(muscle(m) for m in self.leg_muscles)
         segments = {
-            k: Segment(s.mass_kg * ms, tuple(ls * c for c in s.com_m))
+            k: Segment(
+                s.mass_kg * ms, tuple(ls * c for c in s.com_m), tuple(ls * c for c in s.gyration_m)
+            )
             for k, s in self.segments.items()
         }
         feet = {k: tuple(ls * c for c in v) for k, v in self.foot_points_m.items()}
@@ -260,7 +336,9 @@ class Model:
             tibia_length_m=self.tibia_length_m * ls,
             segments=segments,
             muscles=muscles,
+            leg_muscles=leg_muscles,
             foot_points_m=feet,
+            ligaments=None if self.ligaments is None else self.ligaments.scaled(ls),
         )
 
 
@@ -348,12 +426,16 @@ def hip_moment_arms(model: Model, pose: LegPose) -> np.ndarray:
     p, s = crossing_points(model, pose)
     e = (p - s) / np.linalg.norm(p - s, axis=0)
     moment = np.cross(s, e, axis=0)
-    r_femur = pose.rotation["femur"]
-    # Euler axes of R = Rz(a) Rx(b) Ry(c): z, Rz(a) x, R y.
-    z_axis = np.array([0.0, 0.0, 1.0])
-    x_axis = _intermediate_x(r_femur)
-    y_axis = r_femur[:, 1]
-    return np.vstack([z_axis @ moment, x_axis @ moment, y_axis @ moment])
+    return hip_axes(pose.rotation["femur"]) @ moment
+
+
+def hip_axes(r_femur: np.ndarray) -> np.ndarray:
+    """Rows: the hip's flexion, adduction and internal-rotation axes in the pelvis frame.
+
+    The Euler axes of the Z-X-Y sequence :math:`R = R_z(a) R_x(b) R_y(c)`: the pelvis Z axis,
+    the X axis after the first rotation, and the femur's Y axis.
+    """
+    return np.vstack([[0.0, 0.0, 1.0], _intermediate_x(r_femur), r_femur[:, 1]])
 
 
 def _intermediate_x(r_zxy: np.ndarray) -> np.ndarray:

@@ -15,7 +15,11 @@ leg (femur, shank and foot at the measured pose), ``docs/formulation.md`` sectio
 with :math:`c = c_0 + u` the head centre and :math:`e_j` the unit vector from the leg point
 :math:`s_j + u` to the pelvis point :math:`P_j` of muscle element :math:`j`. :math:`F_c` and
 :math:`M_c` (the contact moment about the head centre, zero for a spherical head) are those of
-:func:`hipocp.contact.foundation.contact_state`.
+:func:`hipocp.contact.foundation.contact_state`. Hip capsule
+ligaments, when the model has them, add their springs' tensions to both equations as further
+forces on the femur whose length depends on the pose and on :math:`u`
+(:mod:`hipocp.muscles.ligaments`); whole-leg models add the moment equilibrium about the knee
+and ankle axes (:mod:`hipocp.equilibrium`).
 """
 
 from __future__ import annotations
@@ -211,6 +215,19 @@ class InstantNLP:
                     "moment arms and loads of every instant (extra_arms_m, extra_loads_nm)"
                 )
             blocks += [np.asarray(loads.extra_arms_m).T.ravel(), loads.extra_loads_nm]
+        ligaments = self.model.ligaments
+        if ligaments is not None:
+            if loads.ligament_pelvis_points_m is None or loads.ligament_femur_points_m is None:
+                raise ValueError(
+                    f"the model has {len(ligaments)} ligament springs but the loads of "
+                    f"t = {loads.time_s:g} s carry no ligament attachments"
+                )
+            blocks += [
+                np.asarray(loads.ligament_pelvis_points_m).T.ravel(),
+                np.asarray(loads.ligament_femur_points_m).T.ravel(),
+                ligaments.slack_length_m,
+                ligaments.stiffness_n_per_m,
+            ]
         if self.cartilage is not None:
             h = self.cartilage.thickness_m if thickness_m is None else thickness_m
             k = self.cartilage.aggregate_modulus_pa if k_aggregate_pa is None else k_aggregate_pa
@@ -277,6 +294,23 @@ class InstantNLP:
         return replace(self, cartilage=cartilage)
 
 
+def ligament_loads(pelvis_points, femur_points, u, centre0, slack, stiffness, toe_strain):
+    """Force and moment about the head centre of the ligament springs on the femur (CasADi).
+
+    ``femur_points`` (3 x L) are in the pelvis frame at the pose; they move with ``u``.
+    """
+    from hipocp.muscles.ligaments import tension_n
+
+    n = femur_points.shape[1]
+    ends = femur_points + ca.repmat(u, 1, n)
+    rel = pelvis_points - ends
+    length = ca.sqrt(ca.sum1(rel**2)).T
+    tension = tension_n(length - slack, stiffness, 2 * toe_strain * slack)
+    e = rel / ca.repmat(length.T, 3, 1)
+    arm = femur_points - ca.repmat(centre0, 1, n)  # (S + u) - (c0 + u)
+    return e @ tension, ca.cross(arm, e, 1) @ tension
+
+
 def translation_bounds_mm(cartilage: Cartilage, options: SolverOptions, thickness_m=None):
     """Bound of each head-translation component (mm): a fraction of the cartilage thickness."""
     h = cartilage.thickness_m if thickness_m is None else thickness_m
@@ -337,6 +371,14 @@ def build_instant_nlp(
         extra_arms = S.sym("extra_arms", n_extra, m)
         extra_loads = S.sym("extra_loads", n_extra)
         p_blocks += [ca.vec(extra_arms), extra_loads]
+    n_lig = 0 if model.ligaments is None else len(model.ligaments)
+    if n_lig:
+        lig_pelvis, lig_femur = (
+            S.sym("ligament_pelvis", 3, n_lig),
+            S.sym("ligament_femur", 3, n_lig),
+        )
+        lig_slack, lig_k = S.sym("ligament_slack", n_lig), S.sym("ligament_stiffness", n_lig)
+        p_blocks += [ca.vec(lig_pelvis), ca.vec(lig_femur), lig_slack, lig_k]
     c0 = np.zeros(3) if cartilage is None else np.asarray(cartilage.head_centre_m, dtype=float)
     if cartilage is not None:
         thickness, k_agg = S.sym("thickness"), S.sym("k_aggregate")
@@ -394,6 +436,13 @@ def build_instant_nlp(
         + m_contact
         + reserve
     )
+
+    if n_lig:  # hip capsule ligaments: tension-only springs, femur ends move with u
+        f_lig, m_lig = ligament_loads(
+            lig_pelvis, lig_femur, u, ca.DM(c0), lig_slack, lig_k, model.ligaments.toe_strain
+        )
+        force_eq += f_lig
+        moment_eq += m_lig
 
     # objective
     ctx = Context(

@@ -326,3 +326,33 @@ def save(fig_or_ax, path) -> None:
     fig = fig_or_ax if hasattr(fig_or_ax, "savefig") else fig_or_ax.figure
     fig.savefig(path, dpi=130, bbox_inches="tight")
     pyplot().close(fig)
+
+
+def plot_ligaments(results: list[Results], *, ax=None):
+    """Tension of each hip capsule ligament (N, its springs summed) over % stance; a run that
+    coincides with the first is named in the title with its largest difference."""
+    ax = _axes(ax, figsize=(7.5, 4))
+    colours = pyplot().rcParams["axes.prop_cycle"].by_key()["color"]
+    first = results[0].ligament_bundle_forces_n()
+    span = max(float(np.ptp(first)), 1.0)
+    notes = []
+    for i, res in enumerate(results):
+        forces = res.ligament_bundle_forces_n()
+        diff = float(np.abs(forces - first).max()) if i else 0.0
+        if i and diff < COINCIDE * span:
+            notes.append(f"{res.mode} coincides (largest difference {diff:.2g} N)")
+            continue
+        for j, name in enumerate(res.ligament_bundle_names):
+            ax.plot(
+                res.stance_pct,
+                forces[:, j],
+                STYLES[i % len(STYLES)],
+                color=colours[j % len(colours)],
+                label=f"{readable(name)} ({res.mode})",
+            )
+    ax.set(xlabel="stance (%)", ylabel="ligament tension (N)", xlim=(0, 100))
+    title = f"{results[0].mode}; slack lengths: {results[0].ligament_slack_pose}"
+    ax.set_title("\n".join([title, *notes]), fontsize=8)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+    ax.figure.tight_layout()
+    return ax

@@ -29,6 +29,8 @@ class Problem:
     options : solver options.
     parameter_values : per-instant values of parameters that objective terms registered,
         ``name -> (n_instants, n)`` array.
+    inertia : add the leg's d'Alembert loads from the trial's kinematics (a :class:`Trial`
+        only; an imported :class:`StanceLoads` carries its own).
 
     ``model`` may also be a bare :class:`~hipocp.model.MuscleSet` with ``trial`` a
     :class:`~hipocp.trial.StanceLoads` already expressed instant by instant (imported models).
@@ -43,6 +45,7 @@ class Problem:
     options: SolverOptions = field(default_factory=SolverOptions)
     parameter_values: dict[str, np.ndarray] = field(default_factory=dict)
     name: str = "problem"
+    inertia: bool = True
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -61,6 +64,26 @@ class Problem:
             raise ValueError("a Trial needs a hipocp Model for its kinematics")
         object.__setattr__(self, "terms", check_terms(self.terms))
 
+    def stance_loads(self) -> StanceLoads:
+        """The stance instant by instant, as :func:`hipocp.solve.solve` uses it (a Trial is
+        resampled to ``n_instants`` and expressed in the pelvis frame, with inertia from the
+        full-rate kinematics when ``inertia`` is set)."""
+        from hipocp.trial import TrialMotion, instant_loads
+
+        if isinstance(self.trial, StanceLoads):
+            return self.trial
+        trial = self.trial.resampled(self.n_instants)
+        motion = TrialMotion(self.model, self.trial) if self.inertia else None
+        return StanceLoads(
+            name=trial.name,
+            source=trial.source,
+            body_mass_kg=trial.body_mass_kg,
+            time_s=trial.time_s,
+            loads=tuple(
+                instant_loads(self.model, trial, k, motion=motion) for k in range(trial.n_samples)
+            ),
+        )
+
     def with_mode(self, mode: str) -> Problem:
         return replace(self, mode=mode)
 
@@ -77,8 +100,18 @@ class Problem:
         return replace(self, options=replace(self.options, **changes))
 
 
+DEFAULT_RESERVE_WEIGHT = 1.0e5
+"""Penalty on the squared reserve moments (BW·m) of the default problem: a chosen number, large
+enough that the reserves stay below 1 N·m on the default stance (they are reported)."""
+
+
 def default_problem(*, n_instants: int = 101, mode: str = "coupled") -> Problem:
-    """Generic model scaled to the representative walking stance, generic lunate cartilage."""
+    """Generic model scaled to the representative walking stance, generic lunate cartilage.
+
+    Whole-leg equilibrium (hip, knee and ankle) with the leg's inertia from the stance's
+    kinematics, and reserve moments at every equilibrium coordinate penalised by
+    :data:`DEFAULT_RESERVE_WEIGHT`.
+    """
     from hipocp.generic.cartilage import generic_cartilage
     from hipocp.generic.model import generic_model
     from hipocp.generic.stance import representative_stance
@@ -91,5 +124,6 @@ def default_problem(*, n_instants: int = 101, mode: str = "coupled") -> Problem:
         cartilage=generic_cartilage(),
         mode=mode,
         n_instants=n_instants,
+        options=SolverOptions(reserve_weight=DEFAULT_RESERVE_WEIGHT),
         name="walking_default",
     )

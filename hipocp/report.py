@@ -16,12 +16,21 @@ from hipocp.results import Results, compare
 
 
 def write_pair(
-    coupled: Results, uncoupled: Results, problem: Problem, out, *, figures: bool = True
+    coupled: Results,
+    uncoupled: Results,
+    problem: Problem,
+    out,
+    *,
+    figures: bool = True,
+    extra: dict | None = None,
 ) -> dict:
     """Tables, summary, figures and pressure series of a coupled/uncoupled pair in ``out``.
 
-    Returns the summary: the coupled run's, the coupled-versus-uncoupled differences, and the
-    uncoupled run's under ``"uncoupled"``.
+    Returns the summary: the coupled run's, the coupled-versus-uncoupled differences, the
+    uncoupled run's under ``"uncoupled"`` and the entries of ``extra``. With net joint
+    moments in the results the figures include them over normative bands
+    (``joint_moments.png``) and the main hip muscle groups over normal EMG timing
+    (``recruitment.png``); with ligaments, their tensions (``ligaments.png``).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -33,6 +42,7 @@ def write_pair(
     summary["exit_code"] = outcome_code(summary, summary["uncoupled"])
     if problem.cartilage is not None:
         summary["contact"] = problem.cartilage.describe()
+    summary |= extra or {}
     if figures:
         from hipocp.plots import (
             plot_contact,
@@ -50,8 +60,25 @@ def write_pair(
         save(plot_contact(pair), out / "contact.png")
         save(plot_translation(pair), out / "head_translation.png")
         save(pressure_map_figure(coupled, problem.cartilage), out / "pressure_maps.png")
+        _check_figures(coupled, pair, out)
     write_summary(summary, out / "summary.json")
     return summary
+
+
+def _check_figures(res: Results, runs: list[Results], out: Path) -> None:
+    """Joint moments over normative bands and recruitment over EMG timing (whole-leg generic
+    results), ligament tensions (any results with ligaments)."""
+    from hipocp.plots import plot_ligaments, save
+
+    if res.net_joint_moments_nm is not None and "knee_flexion" in res.joint_moment_names:
+        from hipocp.generic.figures import plot_joint_moments, plot_recruitment
+        from hipocp.generic.normative import EMG_GROUPS, group_members
+
+        save(plot_joint_moments(res), out / "joint_moments.png")
+        if all(group_members(res.group_names, g) for g in EMG_GROUPS):
+            save(plot_recruitment(res), out / "recruitment.png")
+    if res.ligament_forces_n is not None:
+        save(plot_ligaments(runs), out / "ligaments.png")
 
 
 def write_single(res: Results, out, *, figures: bool = True) -> dict:
@@ -105,6 +132,14 @@ def summary_lines(summary: dict, out=None) -> list[str]:
             "coupled vs uncoupled: HCF within "
             f"{_f(s['coupled_vs_uncoupled_hcf_max_diff_pct'], '.2g')} %, muscle forces within "
             f"{_f(s.get('coupled_vs_uncoupled_muscle_max_diff_pct'), '.2g')} %"
+        )
+    if s.get("first_peak_hcf_bw") is not None:
+        lines.append(
+            f"HCF humps {_f(s['first_peak_hcf_bw'], '.2f')} BW at "
+            f"{_f(s['first_peak_hcf_time_pct'], '.0f')} % and {_f(s['second_peak_hcf_bw'], '.2f')} "
+            f"BW at {_f(s['second_peak_hcf_time_pct'], '.0f')} %; reserves up to "
+            f"{_f(s.get('max_reserve_nm'), '.2g')} N·m; ligaments up to "
+            f"{_f(s.get('max_ligament_force_n'), '.0f')} N"
         )
     timing = f"solve {_f(s.get('solve_time_s_total'), '.2f')} s"
     timing += f" ({_f(s.get('solve_time_ms_median'), '.1f')} ms median per instant)"

@@ -71,6 +71,64 @@ class Results:
     reserve_nm: np.ndarray | None = None
     extra_coordinates: tuple[str, ...] = ()
     extra_residual_nm: np.ndarray | None = None
+    joint_moment_names: tuple[str, ...] = ()
+    net_joint_moments_nm: np.ndarray | None = None
+    hip_group_moments_nm: np.ndarray | None = None
+    ligament_names: tuple[str, ...] = ()
+    ligament_bundles: tuple[str, ...] = ()
+    ligament_forces_n: np.ndarray | None = None
+    ligament_resultant_n: np.ndarray | None = None
+    ligament_slack_pose: str | None = None
+
+    def hcf_peaks(self, *, split_pct: float = 50.0) -> dict[str, float]:
+        """The two humps of the HCF magnitude: the largest value before ``split_pct`` of
+        stance (the weight-acceptance peak) and the largest after it (push-off), in BW and %,
+        over the solved instants (``None`` where a half has none)."""
+        mag = self.hcf_magnitude_n / self.body_weight_n
+        first = self.stance_pct <= split_pct
+        out = {}
+        for key, mask in (("first", first), ("second", ~first)):
+            idx = np.flatnonzero(mask & self.solved)
+            j = idx[int(np.argmax(mag[idx]))] if idx.size else None
+            out[f"{key}_peak_hcf_bw"] = None if j is None else float(mag[j])
+            out[f"{key}_peak_hcf_time_pct"] = None if j is None else float(self.stance_pct[j])
+        a, b = out["first_peak_hcf_bw"], out["second_peak_hcf_bw"]
+        out["second_to_first_peak_ratio"] = b / a if a and b is not None else None
+        return out
+
+    @property
+    def ligament_bundle_names(self) -> list[str]:
+        return list(dict.fromkeys(self.ligament_bundles))
+
+    def ligament_bundle_forces_n(self) -> np.ndarray:
+        """Summed spring tensions (N) of each ligament, (N, ligaments)."""
+        if self.ligament_forces_n is None:
+            return np.zeros((self.n_instants, 0))
+        return np.column_stack(
+            [
+                self.ligament_forces_n[
+                    :, [i for i, b in enumerate(self.ligament_bundles) if b == g]
+                ].sum(axis=1)
+                for g in self.ligament_bundle_names
+            ]
+        )
+
+    def hip_moment_shares_pct(self) -> dict[str, np.ndarray]:
+        """Each muscle part's share (%) of the muscles' hip flexion and abduction moments.
+
+        ``{"flexion": (N, parts), "abduction": (N, parts)}``: the part's moment about the axis
+        over the sum of all parts' (signed: an antagonist has a negative share); NaN where the
+        muscles' total about the axis is below 1 N·m.
+        """
+        if self.hip_group_moments_nm is None:
+            raise ValueError("these results carry no hip moments per muscle part")
+        out = {}
+        for key, axis, sign in (("flexion", 0, 1.0), ("abduction", 1, -1.0)):
+            m = sign * self.hip_group_moments_nm[:, :, axis]
+            total = m.sum(axis=1, keepdims=True)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out[key] = np.where(np.abs(total) >= 1.0, 100.0 * m / total, np.nan)
+        return out
 
     @property
     def n_instants(self) -> int:
@@ -168,6 +226,24 @@ class Results:
             "solve_time_s_total": float(np.sum(times)),
             "solve_time_ms_median": float(1e3 * np.median(times)),
         }
+        out |= self.hcf_peaks()
+        out["max_reserve_nm"] = 0.0 if self.reserve_nm is None else worst(self.reserve_nm)
+        if self.ligament_forces_n is not None:
+            bundles = np.where(ok[:, None], self.ligament_bundle_forces_n(), -np.inf)
+            joint = np.linalg.norm(self.hcf_pelvis_n + self.ligament_resultant_n, axis=1)
+            share = np.linalg.norm(self.ligament_resultant_n, axis=1) / np.maximum(joint, 1e-9)
+            share = np.where(joint >= 0.5 * bw, share, 0.0)  # loaded instants (>= 0.5 BW) only
+            out |= {
+                "max_ligament_force_n": float(bundles.max()) if ok.any() else None,
+                "max_ligament_force_name": self.ligament_bundle_names[
+                    int(np.argmax(bundles.max(axis=0)))
+                ],
+                "ligament_share_of_joint_load_at_peak_hcf_pct": peak(100 * share),
+                "ligament_share_of_joint_load_max_pct": worst(100 * share),
+                "ligament_slack_lengths": self.ligament_slack_pose,
+            }
+        else:
+            out["max_ligament_force_n"] = 0.0
         if self.peak_pressure_pa is not None:
             j = int(np.argmax(np.where(ok, self.peak_pressure_pa, -np.inf)))
             out |= {

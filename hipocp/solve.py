@@ -11,12 +11,15 @@ import numpy as np
 from tqdm import tqdm
 
 from hipocp.contact.foundation import contact_state, penetration
-from hipocp.equilibrium import equilibrium_residuals
+from hipocp.equilibrium import equilibrium_residuals, hip_muscle_moments, net_joint_moments
 from hipocp.errors import check_interrupt, interruptible
+from hipocp.muscles.ligaments import ligament_forces
 from hipocp.nlp import InstantNLP, build_instant_nlp, translation_bounds_mm
 from hipocp.problem import Problem
 from hipocp.results import InstantRecord, Results
-from hipocp.trial import StanceLoads, instant_loads
+
+LIGAMENT_SHARE_ITERATIONS = 50
+"""Fixed-point passes of the uncoupled route's contact-only step with ligaments."""
 
 
 def build_nlp(problem: Problem) -> InstantNLP:
@@ -80,18 +83,11 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
     muscles = problem.model.muscle_set
     if nlp.mode != problem.mode or nlp.model.muscle_names != muscles.muscle_names:
         raise ValueError("the NLP was built for another problem (mode or model differ)")
-    if isinstance(problem.trial, StanceLoads):
-        stance = problem.trial
-        time_s, stance_pct = stance.time_s, stance.stance_pct
+    stance = problem.stance_loads()
+    time_s, stance_pct = stance.time_s, stance.stance_pct
 
-        def loads_at(k):
-            return stance.loads[k]
-    else:
-        trial = problem.trial.resampled(problem.n_instants)
-        time_s, stance_pct = trial.time_s, trial.stance_pct
-
-        def loads_at(k):
-            return instant_loads(problem.model, trial, k)
+    def loads_at(k):
+        return stance.loads[k]
 
     cart, opts = problem.cartilage, problem.options
     bw, n, m = nlp.body_weight_n, problem.n_instants, len(muscles.muscle_names)
@@ -117,6 +113,14 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
     pressures = None if cart is None else np.full((n, n_faces), np.nan)
     exact_force = None if cart is None else np.full((n, 3), np.nan)
     contact_res = np.full(n, np.nan) if problem.mode == "uncoupled" else None
+    groups = list(dict.fromkeys(muscles.muscle_groups))
+    member = np.array([[g == h for g in groups] for h in muscles.muscle_groups], dtype=float)
+    net_moments = np.full((n, 3 + n_extra), np.nan)
+    n_lig = 0 if muscles.ligaments is None else len(muscles.ligaments)
+    lig_forces = np.full((n, n_lig), np.nan)
+    hcf_after_contact = np.full((n, 3), np.nan)
+    lig_resultant = np.zeros((n, 3))
+    group_moments = np.full((n, len(groups), 3), np.nan)
     records = []
     previous = None  # (x, lam_x, lam_g) of the last solved instant
     previous_u = None  # translation of the last successful contact-only solve
@@ -173,8 +177,21 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
             head_centre_m=c0,
             reserve_nm=reserve,
             crosses_hip=muscles.crosses_hip,
+            ligaments=muscles.ligaments,
         )
         f_res[k], m_res[k] = fr, mr
+        if muscles.ligaments is not None:
+            lig_forces[k] = ligament_forces(
+                muscles.ligaments,
+                loads.ligament_pelvis_points_m,
+                loads.ligament_femur_points_m,
+                translation_m=u,
+            )[0]
+            lig_resultant[k] = _ligament_resultant(muscles.ligaments, loads, u)
+        net_moments[k] = net_joint_moments(loads, centre_m=c0)
+        group_moments[k] = (
+            hip_muscle_moments(loads, f_k, muscles.crosses_hip, centre_m=c0) @ member
+        ).T
         if n_extra:
             extra_res[k] = loads.extra_arms_m @ f_k + loads.extra_loads_nm + reserve_all[3:]
             mr = np.concatenate([mr, extra_res[k]])
@@ -190,19 +207,46 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
         if problem.mode == "uncoupled":
             t1 = time.perf_counter()
             u_start = previous_u if previous_u is not None else cart.translation_guess(joint_force)
-            csol = nlp.contact_solver(
-                joint_force,
-                start_m=u_start,
-                bound_mm=u_lim,
-                thickness_m=cart.thickness_m,
-                k_aggregate_pa=cart.aggregate_modulus_pa,
+            lig_0 = (
+                None
+                if muscles.ligaments is None
+                else _ligament_resultant(muscles.ligaments, loads, np.zeros(3))
             )
+            target = joint_force
+            for _ in range(LIGAMENT_SHARE_ITERATIONS):
+                csol = nlp.contact_solver(
+                    target,
+                    start_m=u_start,
+                    bound_mm=u_lim,
+                    thickness_m=cart.thickness_m,
+                    k_aggregate_pa=cart.aggregate_modulus_pa,
+                )
+                iterations += csol.iterations
+                u = csol.translation_m
+                if lig_0 is None or not csol.success:
+                    break
+                # the capsule takes its share once u is known: F_c(u) = R + L(0) - L(u),
+                # a contraction (ligaments are far softer than the cartilage)
+                new = joint_force + lig_0 - _ligament_resultant(muscles.ligaments, loads, u)
+                converged = np.abs(new - target).max() <= 1e-14 * bw
+                target, u_start = new, u
+                if converged:
+                    break
             elapsed += time.perf_counter() - t1
             check_interrupt()
-            iterations += csol.iterations
-            u = csol.translation_m
             _, f_c, _ = contact_state(cart, u)
-            contact_res[k] = float(np.abs(f_c - joint_force).max() / bw)
+            if lig_0 is not None:
+                lig_u = _ligament_resultant(muscles.ligaments, loads, u)
+                target = joint_force + lig_0 - lig_u
+                lig_resultant[k] = lig_u
+                hcf_after_contact[k] = f_c
+                lig_forces[k] = ligament_forces(
+                    muscles.ligaments,
+                    loads.ligament_pelvis_points_m,
+                    loads.ligament_femur_points_m,
+                    translation_m=u,
+                )[0]
+            contact_res[k] = float(np.abs(f_c - target).max() / bw)
             if not csol.success:
                 reasons.append(f"contact-only solve: {csol.reason}")
             if contact_res[k] > opts.force_tol_bw:
@@ -250,6 +294,8 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
             starts[k] = previous
         previous_forces = f_k.copy() if stats["success"] else None
 
+    if problem.mode == "uncoupled" and muscles.ligaments is not None:
+        hcf = hcf_after_contact  # the cartilage's share of the joint load
     hcf_femur = np.einsum("kji,kj->ki", femur_rot, hcf)  # R^T f, per instant
     contact = {}
     if cart is not None:
@@ -279,8 +325,24 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
         reserve_nm=reserves if lay.reserve is not None else None,
         extra_coordinates=muscles.extra_coordinates,
         extra_residual_nm=extra_res if n_extra else None,
+        joint_moment_names=("hip_flexion", "hip_adduction", "hip_rotation")
+        + tuple(muscles.extra_coordinates),
+        net_joint_moments_nm=net_moments,
+        hip_group_moments_nm=group_moments,
+        ligament_names=() if muscles.ligaments is None else muscles.ligaments.names,
+        ligament_bundles=() if muscles.ligaments is None else muscles.ligaments.bundles,
+        ligament_forces_n=lig_forces if n_lig else None,
+        ligament_resultant_n=lig_resultant if n_lig else None,
+        ligament_slack_pose=None if muscles.ligaments is None else muscles.ligaments.slack_pose,
         **contact,
     )
+
+
+def _ligament_resultant(ligaments, loads, u) -> np.ndarray:
+    tension, e = ligament_forces(
+        ligaments, loads.ligament_pelvis_points_m, loads.ligament_femur_points_m, translation_m=u
+    )
+    return e @ tension
 
 
 def _checked_bounds(lower, upper, m: int, k: int, bw: float):

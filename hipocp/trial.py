@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from hipocp.errors import InputError
-from hipocp.model import Model, leg_centre_of_mass, leg_pose
+from hipocp.model import LEG_SEGMENTS, Model, leg_centre_of_mass, leg_pose
 from hipocp.vocab import GRAVITY_M_S2, rot_zxy
 
 # column groups of the trial table: field name -> column names (with units)
@@ -245,7 +245,9 @@ class InstantLoads:
     ``extra_arms_m @ f + extra_loads_nm + reserve = 0``. ``inertial_force_n`` (acting at the
     leg's centre of mass) and ``inertial_couple_nm``: the d'Alembert loads of the leg,
     :math:`-\sum_b m_b a_b` and the rest of :math:`-\dot H` about the hip centre (zero, i.e.
-    quasi-static, when ``None``).
+    quasi-static, when ``None``). ``ligament_pelvis_points_m`` and ``ligament_femur_points_m``
+    (3 x L, pelvis frame at the pose, before the head translation): the attachments of the
+    model's ligament springs.
     """
 
     time_s: float
@@ -265,33 +267,128 @@ class InstantLoads:
     extra_loads_nm: np.ndarray | None = None
     inertial_force_n: np.ndarray | None = None
     inertial_couple_nm: np.ndarray | None = None
+    ligament_pelvis_points_m: np.ndarray | None = None
+    ligament_femur_points_m: np.ndarray | None = None
 
 
-def instant_loads(model: Model, trial: Trial, k: int, crossing=None) -> InstantLoads:
+class TrialMotion:
+    """The leg's motion in the ground frame, from a trial's kinematics (for inertia).
+
+    Pelvis position and rotation and the hip, knee and ankle angles are interpolated by cubic
+    splines through the trial's samples; segment accelerations and angular velocities and
+    accelerations are central differences of step ``step_s`` of the spline
+    (:func:`hipocp.equilibrium.segment_dynamics`).
+    """
+
+    def __init__(self, model: Model, trial: Trial, *, step_s: float = 0.005):
+        from scipy.interpolate import CubicSpline
+
+        self.model, self.step_s = model, step_s
+        table = np.column_stack(
+            [
+                trial.pelvis_position_m,
+                trial.pelvis_rotation_rad,
+                trial.hip_rad,
+                trial.knee_flexion_rad,
+                trial.ankle_dorsiflexion_rad,
+            ]
+        )
+        self._spline = CubicSpline(trial.time_s, table, axis=0)
+
+    def frames(self, t: float) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """``segment -> (rotation to ground, centre of mass in ground)`` at time ``t``."""
+        q = self._spline(t)
+        r_pelvis = rot_zxy(*q[3:6])
+        pose = leg_pose(self.model, q[6:9], q[9], q[10])
+        return {
+            s: (
+                r_pelvis @ pose.rotation[s],
+                r_pelvis @ pose.to_pelvis(s, self.model.segments[s].com_m) + q[:3],
+            )
+            for s in LEG_SEGMENTS
+        }
+
+    def dalembert(self, t: float):
+        """d'Alembert loads at ``t`` (ground frame): total force, moment about the hip centre
+        and ``segment -> (force, couple)``, :func:`hipocp.equilibrium.dalembert_loads`."""
+        from hipocp.equilibrium import dalembert_loads, segment_dynamics
+
+        dyn = segment_dynamics(self.frames, t, self.step_s)
+        frames = self.frames(t)
+        bodies = {
+            s: (self.model.segments[s].mass_kg, self.model.segments[s].inertia_kgm2, *frames[s])
+            for s in LEG_SEGMENTS
+        }
+        return dalembert_loads(bodies, dyn, self._spline(t)[:3])
+
+
+def instant_loads(
+    model: Model, trial: Trial, k: int, crossing=None, *, motion: TrialMotion | None = None
+) -> InstantLoads:
     """Express instant ``k`` of a trial in the pelvis frame of the model.
 
-    ``crossing`` is a geometry provider ``(model, pose) -> (pelvis_points, leg_points)``; the
-    model's own path points by default.
+    ``crossing`` is a geometry provider ``(model, pose) -> (pelvis_points, leg_points)`` of the
+    hip-crossing elements; the model's own path points by default. ``motion`` (from the
+    trial's kinematics) adds the d'Alembert loads of the leg; quasi-static without it. When
+    the model has ``extra_coordinates``, the moment arms and loads about them are added
+    (:mod:`hipocp.equilibrium`).
     """
+    from hipocp.equilibrium import coordinate_loads, leg_moment_arms
     from hipocp.model import crossing_points
 
-    pose = leg_pose(
-        model, trial.hip_rad[k], trial.knee_flexion_rad[k], trial.ankle_dorsiflexion_rad[k]
-    )
+    hip, knee, ankle = trial.hip_rad[k], trial.knee_flexion_rad[k], trial.ankle_dorsiflexion_rad[k]
+    pose = leg_pose(model, hip, knee, ankle)
     r_pelvis = rot_zxy(*trial.pelvis_rotation_rad[k])  # pelvis to ground
     to_pelvis = r_pelvis.T
     p, s = (crossing or crossing_points)(model, pose)
+    n_all = len(model.all_muscles)
+    if p.shape[1] < n_all:  # elements off the hip: their hip-crossing points are unused
+        pad = np.zeros((3, n_all - p.shape[1]))
+        p, s = np.hstack([p, pad]), np.hstack([s, pad])
+    grf = to_pelvis @ trial.grf_n[k]
+    cop = to_pelvis @ (trial.cop_m[k] - trial.pelvis_position_m[k])
+    free = to_pelvis @ trial.free_moment_nm[k]
+    gravity = to_pelvis @ np.array([0.0, -GRAVITY_M_S2, 0.0])
+    com = leg_centre_of_mass(model, pose)
+    applied = [("foot", cop, grf, free)] + [
+        (b, pose.to_pelvis(b, model.segments[b].com_m), model.segments[b].mass_kg * gravity, 0.0)
+        for b in LEG_SEGMENTS
+    ]
+    f_in = m_in = None
+    if motion is not None:
+        t = float(trial.time_s[k])
+        f_ground, m_ground, per_body = motion.dalembert(t)
+        f_in = to_pelvis @ f_ground
+        m_in = to_pelvis @ m_ground - np.cross(com, f_in)
+        applied += [
+            (b, pose.to_pelvis(b, model.segments[b].com_m), to_pelvis @ fb, to_pelvis @ mb)
+            for b, (fb, mb) in per_body.items()
+        ]
+    extra_arms = extra_loads = None
+    if model.extra_coordinates:
+        extra_arms = leg_moment_arms(model, hip, knee, ankle)
+        extra_loads = coordinate_loads(pose, model.extra_coordinates, applied)
+    lig_p = lig_s = None
+    if model.ligaments is not None:
+        lig_p = model.ligaments.pelvis_points_m
+        lig_s = pose.rotation["femur"] @ model.ligaments.femur_points_m
     return InstantLoads(
         time_s=float(trial.time_s[k]),
         pelvis_points_m=p,
         leg_points_m=s,
-        grf_n=to_pelvis @ trial.grf_n[k],
-        cop_m=to_pelvis @ (trial.cop_m[k] - trial.pelvis_position_m[k]),
-        free_moment_nm=to_pelvis @ trial.free_moment_nm[k],
-        leg_weight_n=to_pelvis @ np.array([0.0, -model.leg_mass_kg * GRAVITY_M_S2, 0.0]),
-        leg_com_m=leg_centre_of_mass(model, pose),
+        grf_n=grf,
+        cop_m=cop,
+        free_moment_nm=free,
+        leg_weight_n=model.leg_mass_kg * gravity,
+        leg_com_m=com,
         femur_rotation=pose.rotation["femur"],
-        hip_rad=np.asarray(trial.hip_rad[k], dtype=float),
+        hip_rad=np.asarray(hip, dtype=float),
+        extra_arms_m=extra_arms,
+        extra_loads_nm=extra_loads,
+        inertial_force_n=f_in,
+        inertial_couple_nm=m_in,
+        ligament_pelvis_points_m=lig_p,
+        ligament_femur_points_m=lig_s,
     )
 
 

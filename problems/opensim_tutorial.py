@@ -3,10 +3,11 @@
 Runs hipocp in rigid mode with OpenSim's setup as closely as hipocp allows (the tutorial's
 kinematics file, unfiltered as in its setup; sum of squared activations; muscle capacity as
 its static optimisation uses it: force-length-velocity, pennation, activation from
-min_control; whole-leg moment equilibrium; the leg's inertia) and compares the right hip
-reaction on the femur, in the femur frame, with OpenSim's JointReaction output. Then the
-hip-only, quasi-static and passive-force variants, and the coupled mode with
-coupled-versus-uncoupled differences::
+min_control; whole-leg moment equilibrium; the leg's inertia; no ligaments, as OpenSim's
+static optimisation has none) and compares the right hip reaction on the femur, in the femur
+frame, with OpenSim's JointReaction output. Then the same with the generic hip capsule
+ligaments given as a ligament file, the hip-only, quasi-static and passive-force variants,
+and the coupled mode with coupled-versus-uncoupled differences::
 
     python problems/opensim_tutorial.py [--data-dir ../shared/data] [--out DIR]
 """
@@ -20,7 +21,9 @@ import numpy as np
 
 from hipocp import cli
 from hipocp.generic.cartilage import generic_cartilage
+from hipocp.generic.ligaments import generic_ligaments
 from hipocp.io import write_results, write_summary
+from hipocp.muscles.ligaments import write_ligament_csv
 from hipocp.objectives import builtin_term
 from hipocp.opensim.stance import opensim_stance
 from hipocp.plots import save
@@ -35,11 +38,17 @@ TRIAL = "opensim-gait2392"
 
 
 def tutorial_problem(
-    data_dir: Path, *, n_instants=81, equilibrium="leg", inertia=True, passive_force=False
+    data_dir: Path,
+    *,
+    n_instants=81,
+    equilibrium="leg",
+    inertia=True,
+    passive_force=False,
+    ligaments=None,
 ):
     """The tutorial's stance as a rigid hipocp problem (muscle capacity as OpenSim's static
     optimisation uses it; ``passive_force`` adds the passive fibre force, which OpenSim's
-    leaves out)."""
+    leaves out; ``ligaments``: a ligament file)."""
     d = Path(data_dir) / TRIAL
     muscles, stance, info = opensim_stance(
         d / "subject01_simbody_adjusted.osim",
@@ -51,6 +60,7 @@ def tutorial_problem(
         equilibrium=equilibrium,
         inertia=inertia,
         passive_force=passive_force,
+        ligaments=ligaments,
     )
     problem = Problem(
         model=muscles,
@@ -77,9 +87,15 @@ def main(argv=None) -> dict:
     ref_t, ref_f = read_reference_reaction(
         args.data_dir / TRIAL / "reference" / "subject01_JointReaction_ReactionLoads.sto"
     )
+    capsule = write_ligament_csv(
+        generic_ligaments(),
+        out / "generic_ligaments.csv",
+        comment="the generic hip capsule (hipocp frames), used here as a user-given file",
+    )
     summary, runs = {}, {}
     for label, kw in {
         "rigid, whole leg, inertia": {"equilibrium": "leg", "inertia": True},
+        "rigid, whole leg, inertia, generic capsule ligaments": {"ligaments": capsule},
         "rigid, hip only, inertia": {"equilibrium": "hip", "inertia": True},
         "rigid, whole leg, quasi-static": {"equilibrium": "leg", "inertia": False},
         "rigid, whole leg, inertia, passive force": {"passive_force": True},

@@ -1,8 +1,11 @@
 """The default problem: generic model, representative walking stance, generic cartilage.
 
 Solves the stance coupled and uncoupled (the uncoupled route includes the rigid static
-optimisation), then writes tables, ``summary.json``, figures and the pressure series to
-``results/walking_default/``::
+optimisation), whole leg with inertia and the hip capsule ligaments, then writes tables
+(net joint moments and hip moment shares included), ``summary.json`` (with the HCF's two
+peaks and the sensitivity to the ligaments' slack lengths), figures (joint moments over
+normative bands, recruitment over EMG timing, ligament tensions among them) and the pressure
+series to ``results/walking_default/``::
 
     python problems/walking_default.py                 # 101 instants
     python problems/walking_default.py --instants 14   # as in the paper
@@ -22,6 +25,7 @@ from hipocp.objectives import builtin_term
 from hipocp.problem import default_problem
 from hipocp.report import summary_lines, write_pair
 from hipocp.solve import solve
+from hipocp.studies.ligaments import slack_sensitivity
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -70,7 +74,10 @@ def main(argv=None) -> dict:
     with output_folder(args.out) as fresh:  # swapped in for --out once complete
         coupled = solve(problem, progress=not args.no_progress)
         uncoupled = solve(problem.with_mode("uncoupled"), progress=not args.no_progress)
-        summary = write_pair(coupled, uncoupled, problem, fresh, figures=not args.no_figures)
+        extra = {"ligament_slack_sensitivity": slack_sensitivity(problem, coupled)}
+        summary = write_pair(
+            coupled, uncoupled, problem, fresh, figures=not args.no_figures, extra=extra
+        )
     summary["wall_time_s"] = time.perf_counter() - t0
     print("\n".join(summary_lines(summary, args.out)))
     if summary["exit_code"]:

@@ -18,14 +18,17 @@ def problem():
 @pytest.mark.parametrize("mode", ["coupled", "rigid", "uncoupled"])
 @pytest.mark.parametrize("frame", ["pelvis", "femur"])
 def test_contributions_sum_to_the_hcf_at_every_instant(problem, mode, frame):
-    """Eq. 1: HCF + F_inertial + F_gravity + GRF + sum F_i = 0, instant by instant."""
+    """Eq. 1: HCF + F_inertial + F_gravity + GRF + F_lig + sum F_i = 0, instant by instant."""
     p = problem.with_mode(mode)
     res = solve(p, progress=False)
     assert res.solved.all()
     con = muscle_contributions(p, res, frame=frame)
     assert np.abs(con.residual_bw).max() < 1e-6
-    # equivalently: sum F_i + GRF + gravity + inertia = -HCF
-    forces = -(con.muscle_hcf_n.sum(axis=1) + con.grf_n + con.gravity_n + con.inertia_n)
+    # equivalently: sum F_i + GRF + gravity + inertia + ligaments = -HCF
+    assert np.abs(con.ligament_n).max() > 1.0  # the capsule carries some load
+    forces = -(
+        con.muscle_hcf_n.sum(axis=1) + con.grf_n + con.gravity_n + con.inertia_n + con.ligament_n
+    )
     np.testing.assert_allclose(
         forces / res.body_weight_n, -con.hcf_n / res.body_weight_n, atol=1e-6
     )
@@ -42,7 +45,8 @@ def test_moment_contributions_balance_the_external_moments(problem):
         external = (
             np.cross(ld.cop_m - c, ld.grf_n)
             + ld.free_moment_nm
-            + np.cross(ld.leg_com_m - c, ld.leg_weight_n)
+            + np.cross(ld.leg_com_m - c, ld.leg_weight_n + ld.inertial_force_n)
+            + ld.inertial_couple_nm
         )
         assert np.abs(con.net_moment_nm[k] + external).max() < 1e-6 * res.body_weight_n
 

@@ -12,7 +12,6 @@ from hipocp.equilibrium import equilibrium_residuals
 from hipocp.problem import default_problem
 from hipocp.results import compare
 from hipocp.solve import build_nlp, solve
-from hipocp.trial import instant_loads
 
 
 @pytest.fixture(scope="module")
@@ -37,11 +36,16 @@ def test_every_instant_solved(coupled, uncoupled):
 
 
 def test_equilibrium_residuals_recomputed_outside_the_nlp(problem, coupled):
-    """Recompute each instant's net force and moment on the leg from the reported forces."""
-    trial = problem.trial.resampled(problem.n_instants)
+    """Recompute each instant's net force and moment on the leg from the reported forces and
+    the ligaments' tensions, and the moment equilibrium about the knee and ankle axes (whole
+    leg, with inertia): below 1e-6 BW and BW·m; without the ligaments they do not balance."""
+    stance = problem.stance_loads()
     bw = coupled.body_weight_n
+    muscles = problem.model.muscle_set
+    assert muscles.extra_coordinates == ("knee_flexion", "ankle_dorsiflexion")
     for k in range(coupled.n_instants):
-        loads = instant_loads(problem.model, trial, k)
+        loads = stance.loads[k]
+        assert loads.inertial_force_n is not None
         u = coupled.translation_m[k]
         _, f_c, m_c = contact_state(problem.cartilage, u)
         force, moment = equilibrium_residuals(
@@ -51,9 +55,26 @@ def test_equilibrium_residuals_recomputed_outside_the_nlp(problem, coupled):
             joint_force_n=f_c,
             joint_moment_nm=m_c,
             head_centre_m=np.zeros(3),
+            reserve_nm=coupled.reserve_nm[k, :3],
+            crosses_hip=muscles.crosses_hip,
+            ligaments=muscles.ligaments,
         )
         assert np.abs(force).max() < 1e-6 * bw
         assert np.abs(moment).max() < 1e-6 * bw  # BW·m
+        if np.nanmax(coupled.ligament_forces_n[k]) > 1.0:
+            without, _ = equilibrium_residuals(
+                loads,
+                coupled.forces_n[k],
+                translation_m=u,
+                joint_force_n=f_c,
+                joint_moment_nm=m_c,
+                head_centre_m=np.zeros(3),
+                reserve_nm=coupled.reserve_nm[k, :3],
+                crosses_hip=muscles.crosses_hip,
+            )
+            assert np.abs(without).max() > 0.5
+        extra = loads.extra_arms_m @ coupled.forces_n[k] + loads.extra_loads_nm
+        assert np.abs(extra + coupled.reserve_nm[k, 3:]).max() < 1e-6 * bw
         np.testing.assert_allclose(coupled.hcf_pelvis_n[k], f_c, rtol=1e-12)
 
 
@@ -130,6 +151,11 @@ def test_problem_script_writes_every_output(tmp_path):
         "contact.png",
         "head_translation.png",
         "pressure_maps.png",
+        "joint_moments.png",
+        "recruitment.png",
+        "ligaments.png",
+        "coupled_joint_moments.csv",
+        "coupled_hip_moment_shares.csv",
         "pressure_series/pressure.pvd",
         "pressure_series/pressure_0013.vtu",
     ]:
@@ -142,7 +168,9 @@ def test_problem_script_writes_every_output(tmp_path):
         "max_contact_area_mm2", "max_head_translation_mm", "max_force_residual_bw",
         "max_moment_residual_bwm", "coupled_vs_uncoupled_hcf_max_diff_pct",
         "coupled_vs_uncoupled_muscle_max_diff_pct", "instants_solved", "instants_failed",
-        "solve_time_s_total", "solve_time_ms_median",
+        "solve_time_s_total", "solve_time_ms_median", "first_peak_hcf_bw",
+        "first_peak_hcf_time_pct", "second_peak_hcf_bw", "second_peak_hcf_time_pct",
+        "max_ligament_force_n", "max_reserve_nm", "ligament_slack_sensitivity",
     ]  # fmt: skip
     assert set(required) <= set(on_disk)
     assert on_disk["n_instants"] == 14 and on_disk["instants_solved"] == 14
@@ -180,3 +208,70 @@ def test_log_law_solves_the_default_and_bounds_the_penetration(problem):
         res.hcf_pelvis_n, linear.hcf_pelvis_n, rtol=0, atol=0.01 * linear.hcf_magnitude_n.max()
     )
     assert res.peak_pressure_pa.max() > linear.peak_pressure_pa.max()
+
+
+GLUTEUS_MEDIUS = ("gluteus_medius_anterior", "gluteus_medius_middle", "gluteus_medius_posterior")
+
+
+def test_hcf_has_two_humps_of_similar_height_within_the_published_range(coupled):
+    """Whole leg, inertia and ligaments: the weight-acceptance and push-off peaks; in vivo
+    walking peaks are about 2.2-2.9 BW and musculoskeletal models over-predict somewhat."""
+    peaks = coupled.hcf_peaks()
+    assert 0.8 <= peaks["second_peak_hcf_bw"] / peaks["first_peak_hcf_bw"] <= 1.15
+    assert 2.0 <= max(peaks["first_peak_hcf_bw"], peaks["second_peak_hcf_bw"]) <= 3.3
+    mag = coupled.hcf_magnitude_n / coupled.body_weight_n
+    between = (coupled.stance_pct > peaks["first_peak_hcf_time_pct"]) & (
+        coupled.stance_pct < peaks["second_peak_hcf_time_pct"]
+    )
+    assert mag[between].min() < 0.9 * min(peaks["first_peak_hcf_bw"], peaks["second_peak_hcf_bw"])
+
+
+def test_gluteus_medius_carries_single_support(coupled):
+    gm = sum(coupled.force(g) for g in GLUTEUS_MEDIUS)
+    mid = (coupled.stance_pct >= 15) & (coupled.stance_pct <= 75)
+    assert gm[mid].min() > 250.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="rectus femoris, a hip flexor and abductor, peaks at about 430 N at 68 % of stance "
+    "against a gluteus medius peak of about 805 N (ratio 0.54); see docs/whole_leg.md",
+)
+def test_rectus_femoris_peak_at_most_half_the_gluteus_medius_peak(coupled):
+    gm = sum(coupled.force(g) for g in GLUTEUS_MEDIUS)
+    assert coupled.force("rectus_femoris").max() <= 0.5 * gm.max()
+
+
+def test_reserves_below_one_newton_metre_at_every_instant(coupled):
+    assert coupled.reserve_nm.shape == (coupled.n_instants, 5)
+    assert np.abs(coupled.reserve_nm).max() < 1.0
+    assert coupled.summary()["max_reserve_nm"] < 1.0
+
+
+def test_ligaments_share_the_joint_load_and_are_reported(coupled, uncoupled):
+    s = coupled.summary()
+    assert 0.0 < s["max_ligament_force_n"] < 0.5 * coupled.body_weight_n
+    assert 0.0 < s["ligament_share_of_joint_load_at_peak_hcf_pct"] < 10.0
+    assert s["ligament_slack_lengths"].startswith("zero strain")
+    # in the uncoupled route the capsule takes its share once the contact-only solve gives u
+    assert np.all(uncoupled.contact_residual_bw < 1e-6)
+    assert compare(coupled, uncoupled)["coupled_vs_uncoupled_hcf_max_diff_pct"] < 1.0
+
+
+def test_net_joint_moments_and_hip_moment_shares_are_reported(coupled):
+    assert coupled.joint_moment_names == (
+        "hip_flexion",
+        "hip_adduction",
+        "hip_rotation",
+        "knee_flexion",
+        "ankle_dorsiflexion",
+    )
+    mass = coupled.body_weight_n / 9.81
+    ankle = -coupled.net_joint_moments_nm[:, 4] / mass  # plantarflexor positive
+    assert 1.2 < ankle.max() < 1.8  # Winter 2009: about 1.45 N·m/kg at push-off
+    shares = coupled.hip_moment_shares_pct()
+    gm = [coupled.group_names.index(g) for g in GLUTEUS_MEDIUS]
+    mid = (coupled.stance_pct >= 15) & (coupled.stance_pct <= 50)
+    assert np.all(shares["abduction"][mid][:, gm].sum(axis=1) > 40.0)
+    total = np.nansum(shares["abduction"][mid], axis=1)
+    np.testing.assert_allclose(total, 100.0, rtol=1e-9)

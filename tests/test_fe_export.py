@@ -3,6 +3,8 @@ on a patch known by hand, lines of action from a solve, bad input."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import meshio
 import numpy as np
 import pytest
@@ -19,6 +21,23 @@ def rigid_default():
 
     problem = default_problem(n_instants=9, mode="rigid")
     return problem, stance_loads(problem), solve(problem, progress=False)
+
+
+def test_whole_leg_default_exports_its_hip_crossing_elements():
+    from hipocp.problem import default_problem
+    from hipocp.solve import solve
+
+    problem = default_problem(n_instants=3, mode="rigid")
+    res = solve(problem, progress=False)
+    stance = problem.stance_loads()
+    with pytest.raises(ValueError, match=r"\['vastus_lateralis_1'.*no hip-crossing segment"):
+        fe.muscle_lines(res, stance)
+    segments = fe.leg_segments(problem.model)
+    geometry = fe.stance_geometry(stance, res.muscle_names, segments, res.muscle_groups)
+    keep = [n for n, s in zip(res.muscle_names, segments, strict=True) if s != "none"]
+    assert len(keep) == len(problem.model.muscles)
+    lines = fe.muscle_lines(res, geometry, bone="pelvis", elements=keep)
+    assert lines.names == tuple(keep)
 
 
 def test_hip_load_curves_round_trip_febio_and_abaqus(rigid_default, tmp_path):
@@ -242,12 +261,13 @@ def test_muscle_lines_of_a_solve(rigid_default, tmp_path):
     assert np.linalg.norm(lines.forces_n, axis=2) == pytest.approx(
         np.maximum(res.forces_n[:, idx], 0)
     )
-    pelvis = fe.muscle_lines(res, stance, bone="pelvis")
+    hip = [n for n, s in zip(res.muscle_names, geometry.leg_segments, strict=True) if s != "none"]
+    pelvis = fe.muscle_lines(res, stance, bone="pelvis", elements=hip)
     assert pelvis.forces_n.sum(axis=1) == pytest.approx(
         -np.einsum(
             "kij,kmj->kmi",
             np.array([ld.femur_rotation for ld in stance.loads]),
-            fe.muscle_lines(res, stance, bone="femur").forces_n,
+            fe.muscle_lines(res, stance, bone="femur", elements=hip).forces_n,
         ).sum(axis=1)
     )
     fe.write_stance_geometry(geometry, tmp_path)
@@ -258,14 +278,12 @@ def test_muscle_lines_of_a_solve(rigid_default, tmp_path):
         assert np.array_equal(getattr(back, key), getattr(geometry, key)), key
     flat = geometry.leg_points_m.copy()
     flat[:, 0] = geometry.pelvis_points_m[:, 0]  # as a muscle below the hip has
-    from dataclasses import replace
-
     with pytest.raises(ValueError, match=r"have no hip-crossing segment"):
-        fe.muscle_lines(res, replace(geometry, leg_points_m=flat))
+        fe.muscle_lines(res, replace(geometry, leg_points_m=flat), elements=hip)
     with pytest.raises(ValueError, match=r"unknown bone 'tibia'"):
         fe.muscle_lines(res, stance, bone="tibia")
-    with pytest.raises(ValueError, match=r"no muscle or element called \['soleus'\]"):
-        fe.muscle_lines(res, stance, elements=["soleus"])
+    with pytest.raises(ValueError, match=r"no muscle or element called \['plantaris'\]"):
+        fe.muscle_lines(res, stance, elements=["plantaris"])
     sq = _square()
     for name in ("square.vtk", "square.stl"):
         path = tmp_path / name

@@ -82,7 +82,7 @@ def test_names_unique_and_pcsa_positive(model):
     assert len(set(names)) == len(names)
     assert np.all(model.pcsa_m2 > 0)
     # whole-limb hip-crossing PCSA of an adult: a few hundred cm^2
-    assert 0.010 < model.pcsa_m2.sum() < 0.040
+    assert 0.010 < sum(m.pcsa_m2 for m in model.muscles) < 0.040
 
 
 def test_elements_of_a_part_share_its_pcsa(model):

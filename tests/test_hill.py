@@ -236,7 +236,7 @@ def test_force_bounds_hook_checks_its_bounds():
 
     problem, hs = _default_hill(n=5)
     hp = hill.with_hill(problem, hs)
-    with pytest.raises(ValueError, match=r"force_bounds at instant 0: expected 97 lower"):
+    with pytest.raises(ValueError, match=r"force_bounds at instant 0: expected 124 lower"):
         solve(hp, force_bounds=lambda k, prev: (np.zeros(3), np.ones(3)), progress=False)
     with pytest.raises(ValueError, match=r"force_bounds at instant 0: element 0 has bounds"):
-        solve(hp, force_bounds=lambda k, prev: (np.ones(97), np.zeros(97)), progress=False)
+        solve(hp, force_bounds=lambda k, prev: (np.ones(124), np.zeros(124)), progress=False)

@@ -18,7 +18,8 @@ import pytest
 from hipocp.generic.cartilage import generic_cartilage
 from hipocp.generic.stance import representative_stance
 from hipocp.model import crossing_points, hip_moment_arms, leg_pose
-from hipocp.problem import Problem
+from hipocp.nlp import SolverOptions
+from hipocp.problem import DEFAULT_RESERVE_WEIGHT, Problem
 from hipocp.solve import solve
 from hipocp.tlem.model import DONOR_HEIGHT_M, DONOR_MASS_KG, TABLE_FILES, tlem2_frames, tlem2_model
 
@@ -290,7 +291,12 @@ def test_tlem2_model_solves_the_default_trial(tlem_dir):
     trial = representative_stance()
     model = tlem2_model(tlem_dir, height_m=trial.height_m, body_mass_kg=trial.body_mass_kg)
     problem = Problem(
-        model=model, trial=trial, cartilage=generic_cartilage(), n_instants=14, name="tlem2"
+        model=model,
+        trial=trial,
+        cartilage=generic_cartilage(),
+        n_instants=14,
+        name="tlem2",
+        options=SolverOptions(reserve_weight=DEFAULT_RESERVE_WEIGHT),
     )
     t0 = time.perf_counter()
     res = solve(problem, progress=False)

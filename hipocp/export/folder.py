@@ -76,7 +76,7 @@ def read_results_folder(folder, prefix: str = "") -> tuple[Results, object]:
                 f"{folder}: no geometry_points.csv / hip_angles.csv and the results are not "
                 "the default problem's: cannot rebuild the muscle geometry or hip angles"
             )
-        groups = tuple(m.muscle for m in problem.model.muscles)
+        groups = tuple(m.muscle for m in problem.model.all_muscles)
         if geometry is None:
             geometry = fe.stance_geometry(
                 stance_loads(problem), names, fe.leg_segments(problem.model), groups

@@ -338,8 +338,11 @@ def muscle_lines(results: Results, geometry, *, bone: str = "femur", elements=No
 
 
 def leg_segments(model) -> list[str]:
-    """The segment each element of a :class:`hipocp.model.Model` reaches the leg on."""
-    return [m.path[m.crossing_index].segment for m in model.muscles]
+    """The segment each element of a :class:`hipocp.model.Model` reaches the leg on (``"none"``
+    for the knee and ankle muscles of a whole leg, which do not cross the hip)."""
+    return [
+        m.path[m.crossing_index].segment if m.crosses_hip else "none" for m in model.all_muscles
+    ]
 
 
 def _check_on_surface(lines: MuscleLines, surface: BoneSurface, tolerance_m: float):

@@ -74,7 +74,7 @@ from hipocp.muscles.curves import (  # noqa: F401  (re-exported: the curve half 
     tendon_force,
 )
 from hipocp.problem import Problem
-from hipocp.trial import StanceLoads, Trial, instant_loads
+from hipocp.trial import StanceLoads, Trial
 
 TENDONS = ("rigid", "compliant")
 
@@ -116,8 +116,8 @@ def path_lengths(model: Model, pose) -> np.ndarray:
     with the hip-crossing segment replaced by its wrapping path where it has a cylinder."""
     from hipocp.wrapping import wrap_path
 
-    out = np.empty(len(model.muscles))
-    for j, m in enumerate(model.muscles):
+    out = np.empty(len(model.all_muscles))
+    for j, m in enumerate(model.all_muscles):
         pts = [pose.to_pelvis(p.segment, p.xyz_m) for p in m.path]
         seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
         if m.wrap is not None:
@@ -180,7 +180,7 @@ def generic_parameters(
     lengths = path_lengths(model, leg_pose(model, np.asarray(hip, dtype=float), knee, ankle))
     r, c = fibre_ratio, np.cos(pennation_rad)
     l_opt = r * lengths / (1.0 - r * (1.0 - c))
-    m = len(model.muscles)
+    m = len(model.all_muscles)
     return MuscleParameters(
         names=tuple(model.muscle_names),
         f0_n=model.f_max_n,
@@ -500,17 +500,8 @@ def hill_activation_squared(ctx):
 
 
 def stance_loads(problem: Problem) -> StanceLoads:
-    """The problem's stance instant by instant (a Trial is resampled and expressed)."""
-    if isinstance(problem.trial, StanceLoads):
-        return problem.trial
-    trial: Trial = problem.trial.resampled(problem.n_instants)
-    return StanceLoads(
-        name=trial.name,
-        source=trial.source,
-        body_mass_kg=trial.body_mass_kg,
-        time_s=trial.time_s,
-        loads=tuple(instant_loads(problem.model, trial, k) for k in range(trial.n_samples)),
-    )
+    """The problem's stance instant by instant (:meth:`hipocp.problem.Problem.stance_loads`)."""
+    return problem.stance_loads()
 
 
 def generic_musculotendon_lengths(model: Model, trial: Trial) -> np.ndarray:

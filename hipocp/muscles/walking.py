@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hipocp.export.loads import stance_geometry, write_stance_geometry
+from hipocp.export.loads import leg_segments, stance_geometry, write_stance_geometry
 from hipocp.io import write_results, write_summary, write_table
 from hipocp.muscles import emg, hill
 from hipocp.muscles.measures import (
@@ -163,7 +163,7 @@ def hill_vs_ideal(
             write_activations(out, key, res, hs)
     write_results(ideal, out, prefix="ideal_")
     write_hip_angles(out, "", ideal)
-    segments = [m.path[m.crossing_index].segment for m in problem.model.muscles]
+    segments = leg_segments(problem.model)
     loads = hill.stance_loads(problem)
     write_stance_geometry(
         stance_geometry(loads, ideal.muscle_names, segments, ideal.muscle_groups), out

@@ -46,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hipocp.equilibrium import dalembert_loads
 from hipocp.model import MuscleSet
 from hipocp.opensim.capacity import (
     CAPACITY_FLOOR,
@@ -61,6 +62,7 @@ from hipocp.opensim.geometry import (
 )
 from hipocp.opensim.kinematics import (
     OsimModel,
+    body_poses,
     coordinates_from_storage,
     read_osim,
     segment_com,
@@ -252,8 +254,15 @@ def opensim_stance(
     end_s: float | None = None,
     allow_implausible: bool = False,
     fill_gaps: bool = False,
+    ligaments=None,
 ) -> tuple[MuscleSet, StanceLoads, StanceInfo]:
     """Prepare an OpenSim trial for :class:`hipocp.problem.Problem`.
+
+    ``ligaments``: a ligament file (:func:`hipocp.muscles.ligaments.read_ligament_csv`) whose
+    pelvis points are in hipocp's pelvis frame (the hip joint's parent frame, origin at the
+    joint centre) and femur points in the OpenSim femur body's frame; the springs of
+    :data:`~hipocp.muscles.ligaments.ZOU_SPRINGS` are used for the ligaments it names and their
+    slack lengths are their lengths with every coordinate at zero.
 
     Returns the muscle set of the leg (hip-crossing muscles, or every muscle of the leg with
     ``equilibrium="leg"``), the stance instant by instant and how it was processed.
@@ -417,6 +426,9 @@ def opensim_stance(
                 )
     leg_mass = sum(osim.bodies[b].mass for b in leg)
 
+    lig_set = None
+    if ligaments is not None:
+        lig_set = _osim_ligaments(osim, ligaments, femur, pelvis_body, hip_joint, mirror)
     loads = []
     for i_t, t in enumerate(times):
         coords = {c: float(v[i_t]) for c, v in q_frames.items()}
@@ -494,6 +506,15 @@ def opensim_stance(
                 extra_loads_nm=extra_loads,
                 inertial_force_n=f_in,
                 inertial_couple_nm=m_couple,
+                ligament_pelvis_points_m=None if lig_set is None else lig_set.pelvis_points_m,
+                ligament_femur_points_m=None
+                if lig_set is None
+                else np.column_stack(
+                    [
+                        to_pelvis(poses[femur][0] @ x + poses[femur][1])
+                        for x in lig_set.femur_points_m.T
+                    ]
+                ),
             )
         )
     muscle_set = MuscleSet(
@@ -505,6 +526,7 @@ def opensim_stance(
         crosses_hip=crosses_hip,
         body_mass_kg=osim.mass,
         extra_coordinates=extra,
+        ligaments=lig_set,
     )
     stance = StanceLoads(
         name=kinematics_path.stem,
@@ -606,10 +628,32 @@ def _capacity(osim, muscles, curves, q_at, times, geometry, h: float, source):
     return rigid_tendon_capacity(muscles, curves, geometry.lengths_m, rates)
 
 
-def _vee(skew: np.ndarray) -> np.ndarray:
-    return 0.5 * np.array(
-        [skew[2, 1] - skew[1, 2], skew[0, 2] - skew[2, 0], skew[1, 0] - skew[0, 1]]
-    )
+def _osim_ligaments(osim, path, femur: str, pelvis_body: str, hip_joint, mirror):
+    """Ligament springs of a user file for an OpenSim model, zero strain at zero coordinates."""
+    from hipocp.muscles.ligaments import ZOU_SPRINGS, Ligament, LigamentSet, read_ligament_csv
+
+    bundles = read_ligament_csv(path)
+    unknown = sorted(set(bundles) - set(ZOU_SPRINGS))
+    if unknown:
+        raise ValueError(
+            f"{path}: no stiffness for ligament(s) {unknown}; known: {sorted(ZOU_SPRINGS)}"
+        )
+    poses = body_poses(osim, {c: 0.0 for c in osim.coordinates})
+    r_b, o_b = poses[pelvis_body]
+    r_p = r_b @ hip_joint.parent.rotation
+    hjc = r_b @ hip_joint.parent.translation + o_b
+    r_f, o_f = poses[femur]
+    springs = []
+    for name, (pelvis, femur_pts) in bundles.items():
+        _, k = ZOU_SPRINGS[name]
+        for i, (p, x) in enumerate(zip(pelvis, femur_pts, strict=True)):
+            s = mirror @ r_p.T @ (r_f @ x + o_f - hjc)
+            springs.append(
+                Ligament(
+                    f"{name}_{i + 1}", name, tuple(p), tuple(x), k, float(np.linalg.norm(p - s))
+                )
+            )
+    return LigamentSet(tuple(springs), slack_pose="zero strain with every coordinate at zero")
 
 
 def _inertia_tensor(body) -> np.ndarray:
@@ -648,17 +692,16 @@ def _body_dynamics(osim, q_at, times: np.ndarray, dt: float, bodies) -> dict:
 
 def _inertial_loads(osim, dynamics, poses, point) -> tuple[np.ndarray, np.ndarray, dict]:
     """d'Alembert force and moment about ``point`` (ground), and per-body (force, moment)."""
-    force, moment, per_body = np.zeros(3), np.zeros(3), {}
-    for b, (acc, w, alpha) in dynamics.items():
-        body = osim.bodies[b]
-        r = poses[b][0]
-        inertia = r @ _inertia_tensor(body) @ r.T
-        f_b = -body.mass * acc
-        m_b = -(inertia @ alpha + np.cross(w, inertia @ w))
-        force += f_b
-        moment += np.cross(segment_com(osim, b, poses) - point, f_b) + m_b
-        per_body[b] = (f_b, m_b)
-    return force, moment, per_body
+    bodies = {
+        b: (
+            osim.bodies[b].mass,
+            _inertia_tensor(osim.bodies[b]),
+            poses[b][0],
+            segment_com(osim, b, poses),
+        )
+        for b in dynamics
+    }
+    return dalembert_loads(bodies, dynamics, point)
 
 
 def _generalised_loads(motions, applied, frame: int) -> np.ndarray:

@@ -3,14 +3,15 @@ r"""Muscle contributions to the hip contact force and the hip moments (De Pieri 
 At every instant the leg is in equilibrium (Eq. 1 of De Pieri et al., with the inertial load
 optional):
 
-.. math:: \mathrm{HCF} + F_{inertial} + F_{gravity} + F_{grf} + \sum_i F_i = 0,
+.. math:: \mathrm{HCF} + F_{inertial} + F_{gravity} + F_{grf} + F_{lig} + \sum_i F_i = 0,
 
 so muscle element :math:`i` contributes :math:`-F_i = -f_i e_i` to the HCF, and the ground
-reaction, gravity and inertia contribute :math:`-F_{grf}`, :math:`-F_{gravity}` and
-:math:`-F_{inertial}`: the contributions add up to the HCF. Each element's contribution to the
+reaction, gravity, inertia and the hip capsule ligaments (when the model has them) contribute
+:math:`-F_{grf}`, :math:`-F_{gravity}`, :math:`-F_{inertial}` and :math:`-F_{lig}`: the
+contributions add up to the HCF. Each element's contribution to the
 hip moment is the moment of its force on the leg about the femoral-head centre,
-:math:`M_i = (s_i - c_0) \times F_i`; their sum (with any reserve) is the net joint moment that
-balances the external loads.
+:math:`M_i = (s_i - c_0) \times F_i`; their sum (with any reserve and the ligaments' moment) is
+the net joint moment that balances the external loads.
 
 The two criteria of De Pieri et al. for implausible muscle geometry, per element and instant:
 
@@ -34,7 +35,7 @@ import numpy as np
 
 from hipocp.problem import Problem
 from hipocp.results import Results
-from hipocp.trial import InstantLoads, StanceLoads, instant_loads
+from hipocp.trial import InstantLoads
 
 FRAMES = ("pelvis", "femur")
 AXES = ("x", "y", "z")
@@ -42,10 +43,7 @@ AXES = ("x", "y", "z")
 
 def stance_instant_loads(problem: Problem) -> list[InstantLoads]:
     """The loads of every instant of ``problem``, as :func:`hipocp.solve.solve` uses them."""
-    if isinstance(problem.trial, StanceLoads):
-        return list(problem.trial.loads)
-    trial = problem.trial.resampled(problem.n_instants)
-    return [instant_loads(problem.model, trial, k) for k in range(problem.n_instants)]
+    return list(problem.stance_loads().loads)
 
 
 @dataclass(frozen=True)
@@ -68,11 +66,13 @@ class Contributions:
     hcf_n: np.ndarray
     muscle_moment_nm: np.ndarray
     net_moment_nm: np.ndarray
+    ligament_n: np.ndarray | None = None
 
     @property
     def total_n(self) -> np.ndarray:
         """Sum of every contribution (equals ``hcf_n`` at equilibrium)."""
-        return self.muscle_hcf_n.sum(axis=1) + self.grf_n + self.gravity_n + self.inertia_n
+        total = self.muscle_hcf_n.sum(axis=1) + self.grf_n + self.gravity_n + self.inertia_n
+        return total if self.ligament_n is None else total + self.ligament_n
 
     @property
     def residual_bw(self) -> np.ndarray:
@@ -158,7 +158,23 @@ def muscle_contributions(problem: Problem, res: Results, *, frame: str = "pelvis
         grf[k], gravity[k] = -ld.grf_n, -ld.leg_weight_n
         inertia[k] = 0.0 if ld.inertial_force_n is None else -ld.inertial_force_n
         rotations[k] = ld.femur_rotation
+    # the ligaments' tension at the reported translation (in the uncoupled route the contact
+    # force is the cartilage's share, R + F_lig(0) - F_lig(u))
+    ligament = None if res.ligament_resultant_n is None else -res.ligament_resultant_n
     net = muscle_m.sum(axis=1)
+    if muscles.ligaments is not None:  # the capsule's moment about the head centre
+        from hipocp.muscles.ligaments import ligament_forces
+
+        for k, ld in enumerate(loads):
+            u = res.translation_m[k] if res.mode == "coupled" else np.zeros(3)
+            tension, e = ligament_forces(
+                muscles.ligaments,
+                ld.ligament_pelvis_points_m,
+                ld.ligament_femur_points_m,
+                translation_m=u,
+            )
+            arm = ld.ligament_femur_points_m - c0[:, None]
+            net[k] += np.cross(arm, e * tension, axis=0).sum(axis=1)
     if res.reserve_nm is not None:
         net = net + res.reserve_nm[:, :3]
     names = tuple(np.array(muscles.muscle_names)[hip])
@@ -176,6 +192,7 @@ def muscle_contributions(problem: Problem, res: Results, *, frame: str = "pelvis
         hcf_n=res.hcf_femur_n if frame == "femur" else res.hcf_pelvis_n,
         muscle_moment_nm=_to_frame(muscle_m, rotations, frame),
         net_moment_nm=_to_frame(net, rotations, frame),
+        ligament_n=None if ligament is None else _to_frame(ligament, rotations, frame),
     )
 
 

@@ -99,6 +99,7 @@ from pathlib import Path
 import numpy as np
 
 from hipocp.model import Model, MuscleElement, PathPoint, Segment, WrapCylinder
+from hipocp.tlem.ligaments import LIGAMENT_FILES, tlem2_ligaments
 
 TABLE_FILES = {
     "muscles": "table1_muscle_list.csv",
@@ -108,6 +109,7 @@ TABLE_FILES = {
     "wrapping": "tableA5_wrapping_surfaces.csv",
     "joints": "tableA6_joint_centres_axes.csv",
     "architecture": "tableA7_muscle_architecture.csv",
+    **LIGAMENT_FILES,
 }
 
 DONOR_MASS_KG = 45.0
@@ -441,6 +443,16 @@ def _cylinder_for(part: str) -> str | None:
 # --------------------------------------------------------------------------- model
 
 
+def _read_ligaments(folder: Path, frames: TlemFrames):
+    listed = _read_table(folder, "ligaments", ["Ligament", "# elements"])
+    lines = _read_table(
+        folder,
+        "ligament_lines",
+        ["Ligament", "Ligament element", "Type of Point", "Segment", *XYZ],
+    )
+    return tlem2_ligaments(listed, lines, frames)
+
+
 def tlem2_frames(folder) -> TlemFrames:
     """TLEM's segment frames and hipocp's, from the joint table of ``folder`` (table A6)."""
     folder = Path(folder)
@@ -455,8 +467,9 @@ def tlem2_model(
     side: str = "r",
     height_m: float | None = None,
     body_mass_kg: float | None = None,
+    ligaments: bool = True,
 ) -> Model:
-    """The hip-crossing muscles and leg of TLEM 2.0 as a hipocp model.
+    """The hip-crossing muscles, hip capsule ligaments and leg of TLEM 2.0 as a hipocp model.
 
     Parameters
     ----------
@@ -467,6 +480,7 @@ def tlem2_model(
         :data:`DONOR_MASS_KG`) linearly to this subject with :meth:`Model.scaled` (lengths with
         height, masses with mass, PCSA with mass / height); wrapping cylinders scale with the
         lengths.
+    ligaments : read the hip ligaments of tables 2 and A4 (:mod:`hipocp.tlem.ligaments`).
 
     Returns
     -------
@@ -580,6 +594,7 @@ def tlem2_model(
         segments=_read_segments(inertia_t, frames),
         muscles=tuple(elements),
         foot_points_m=_read_foot_points(marks_t, frames),
+        ligaments=_read_ligaments(folder, frames) if ligaments else None,
     )
     if height_m is None and body_mass_kg is None:
         return model

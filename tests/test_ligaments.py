@@ -1,0 +1,163 @@
+"""Hip capsule ligaments: the tension-only law, an analytic case, every model, bad input."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+from toys import planar_model, static_trial
+
+from hipocp.generic.ligaments import generic_ligaments
+from hipocp.muscles.ligaments import (
+    ZOU_SPRINGS,
+    Ligament,
+    LigamentSet,
+    ligament_forces,
+    read_ligament_csv,
+    slack_at_pose,
+    tension_n,
+)
+from hipocp.problem import Problem
+from hipocp.solve import solve
+
+K, L0, TOE = 10e3, 0.05, 2 * 0.03 * 0.05  # N/m, m, m
+
+
+def test_tension_is_zero_at_and_below_slack():
+    d = np.array([-0.01, -1e-9, 0.0])
+    assert np.all(tension_n(d, K, TOE) == 0.0)
+
+
+def test_tension_and_stiffness_are_continuous_across_slack_and_toe():
+    """F(d) = k d^2 / (2 t) in the toe region, k (d - t/2) past it: value and slope match."""
+    for x in (0.0, TOE):
+        eps = 1e-9
+        below, above = tension_n(x - eps, K, TOE), tension_n(x + eps, K, TOE)
+        assert abs(above - below) < 1e-4  # N: continuous
+        slope = [
+            (tension_n(x + s + eps, K, TOE) - tension_n(x + s - eps, K, TOE)) / (2 * eps)
+            for s in (-1e-6, 1e-6)
+        ]
+        assert slope[0] == pytest.approx(slope[1], abs=0.02 * K)  # no kink
+    assert tension_n(0.5 * TOE, K, TOE) == pytest.approx(K * (0.5 * TOE) ** 2 / (2 * TOE))
+    assert tension_n(3 * TOE, K, TOE) == pytest.approx(K * (3 * TOE - TOE / 2))
+
+
+def test_casadi_and_numpy_laws_agree():
+    d = ca.SX.sym("d")
+    f = ca.Function("f", [d], [tension_n(d, K, TOE)])
+    for x in (-0.002, 0.0, 0.3 * TOE, TOE, 4 * TOE):
+        assert float(f(x)) == pytest.approx(float(tension_n(x, K, TOE)), rel=1e-12, abs=1e-12)
+
+
+def test_spring_at_a_known_pose_pulls_with_the_known_force():
+    """Pelvis point above the hip centre, femur point below it, the femur flexed by 30 deg."""
+    theta = np.deg2rad(30.0)
+    spring = Ligament("s_1", "s", (0.0, 0.04, 0.0), (0.0, -0.03, 0.0), K, 0.06)
+    lig = LigamentSet((spring,), slack_pose="test")
+    r = np.array([[np.cos(theta), -np.sin(theta), 0], [np.sin(theta), np.cos(theta), 0], [0, 0, 1]])
+    femur = r @ np.array([[0.0], [-0.03], [0.0]])
+    tension, e = ligament_forces(lig, lig.pelvis_points_m, femur)
+    length = np.sqrt(0.04**2 + 0.03**2 + 2 * 0.04 * 0.03 * np.cos(theta))  # law of cosines
+    toe = 2 * 0.03 * 0.06
+    assert tension[0] == pytest.approx(K * ((length - 0.06) - toe / 2))
+    np.testing.assert_allclose(e[:, 0], (lig.pelvis_points_m - femur)[:, 0] / length)
+
+
+F_GRF, B = 700.0, 0.1
+
+
+def test_ligament_only_analytic_case_in_the_nlp():
+    """A frontal-plane toy: one abductor at z = 0.07 and a stretched vertical spring at
+    z = 0.05 share the adduction moment of the ground reaction: f = (F b - T z_l) / z_m and
+    the pelvis pushes the femur down by f + T + F (rigid and coupled-free rigid mode)."""
+    model = planar_model([("abd", (0.0, 0.05, 0.07), (0.0, -0.05, 0.07), 4e-4)])
+    length = 0.10
+    spring = Ligament("cap_1", "cap", (0.0, 0.05, 0.05), (0.0, -0.05, 0.05), K, 0.09)
+    model = replace(model, ligaments=LigamentSet((spring,), slack_pose="test"))
+    trial = static_trial((0.0, F_GRF, 0.0), (0.0, -0.9, -B))
+    problem = Problem(
+        model=model, trial=trial, cartilage=None, mode="rigid", n_instants=3
+    ).with_options(reserve_weight=1e10)
+    res = solve(problem, progress=False)
+    toe = 2 * 0.03 * 0.09
+    tension = K * ((length - 0.09) - toe / 2)
+    assert res.solved.all()
+    np.testing.assert_allclose(res.ligament_forces_n[:, 0], tension, rtol=1e-9)
+    f = (F_GRF * B - tension * 0.05) / 0.07
+    np.testing.assert_allclose(res.forces_n[:, 0], f, rtol=1e-6)
+    np.testing.assert_allclose(res.hcf_pelvis_n[:, 1], -(f + tension + F_GRF), rtol=1e-6)
+    # residuals recomputed outside the NLP, with the ligament, are at round-off
+    assert np.abs(res.force_residual_n).max() < 1e-6 * res.body_weight_n
+    assert np.abs(res.moment_residual_nm).max() < 1e-6 * res.body_weight_n
+
+
+def test_generic_ligaments_follow_the_thesis_springs():
+    lig = generic_ligaments()
+    for bundle, (n, k) in ZOU_SPRINGS.items():
+        springs = [x for x in lig.ligaments if x.bundle == bundle]
+        assert len(springs) == n
+        assert all(x.stiffness_n_per_m == k for x in springs)
+    # zero strain at the neutral pose: slack lengths are the neutral lengths
+    neutral = np.linalg.norm(lig.pelvis_points_m - lig.femur_points_m, axis=0)
+    np.testing.assert_allclose(lig.slack_length_m, neutral, rtol=1e-12)
+    tension, _ = ligament_forces(lig, lig.pelvis_points_m, lig.femur_points_m)
+    assert np.all(tension < 1e-20)  # round-off in the length only
+
+
+def test_anterior_capsule_tightens_in_extension_posterior_in_flexion():
+    from hipocp.vocab import rot_z
+
+    lig = generic_ligaments()
+    bundles = np.array(lig.bundles)
+    for angle, taut in ((-20.0, "iliofemoral_inferior"), (60.0, "ischiofemoral")):
+        femur = rot_z(np.deg2rad(angle)) @ lig.femur_points_m
+        tension, _ = ligament_forces(lig, lig.pelvis_points_m, femur)
+        assert tension[bundles == taut].sum() > 10.0, (angle, taut)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"stiffness_n_per_m": -5e3}, r"ligament 'pubofemoral_1': stiffness must be a positive"),
+        ({"slack_length_m": 0.0}, r"ligament 'pubofemoral_1': slack length must be a positive"),
+    ],
+)
+def test_bad_spring_is_named(change, message):
+    good = dict(
+        name="pubofemoral_1",
+        bundle="pubofemoral",
+        pelvis_point_m=(0.02, 0.0, -0.02),
+        femur_point_m=(0.01, -0.05, 0.02),
+        stiffness_n_per_m=6e3,
+        slack_length_m=0.05,
+    )
+    with pytest.raises(ValueError, match=message):
+        Ligament(**(good | change))
+
+
+def test_ligament_file_with_a_missing_segment_names_the_ligament(tmp_path):
+    path = tmp_path / "ligaments.csv"
+    path.write_text(
+        "ligament,segment,x_m,y_m,z_m\n"
+        "pubofemoral,pelvis,0.02,0.0,-0.02\n"
+        "pubofemoral,tibia,0.01,-0.05,0.02\n"
+    )
+    with pytest.raises(ValueError, match=r"line 3: ligament 'pubofemoral' is attached to segment"):
+        read_ligament_csv(path)
+
+
+def test_ligament_file_round_trip(tmp_path):
+    path = tmp_path / "ligaments.csv"
+    path.write_text(
+        "# hand-placed\nligament,segment,x_m,y_m,z_m\n"
+        "pubofemoral,pelvis,0.02,0.0,-0.02\npubofemoral,femur,0.01,-0.05,0.02\n"
+    )
+    bundles = read_ligament_csv(path)
+    lig = slack_at_pose(bundles, np.eye(3), springs={"pubofemoral": (1, 6e3)})
+    assert lig.names == ("pubofemoral_1",)
+    assert lig.slack_length_m[0] == pytest.approx(np.linalg.norm([0.01, 0.05, -0.04]))
+    with pytest.raises(ValueError, match=r"ligament 'pubofemoral': 1 pelvis and 1 femur points"):
+        slack_at_pose(bundles, np.eye(3), springs={"pubofemoral": (2, 6e3)})
