@@ -3,6 +3,8 @@ same square system, and its failures flagged with a reason."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -36,7 +38,11 @@ def ipopt_contact_only(cart, bw):
 
 @pytest.fixture(scope="module")
 def uncoupled():
+    """The default without its ligaments: the contact-only step then carries the rigid
+    reaction itself (with ligaments it carries the cartilage's share of it, tested in
+    test_default_problem.py)."""
     problem = default_problem(n_instants=14, mode="uncoupled")
+    problem = replace(problem, model=problem.model.without_ligaments())
     return problem, solve(problem, progress=False)
 
 

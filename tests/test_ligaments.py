@@ -161,3 +161,73 @@ def test_ligament_file_round_trip(tmp_path):
     assert lig.slack_length_m[0] == pytest.approx(np.linalg.norm([0.01, 0.05, -0.04]))
     with pytest.raises(ValueError, match=r"ligament 'pubofemoral': 1 pelvis and 1 femur points"):
         slack_at_pose(bundles, np.eye(3), springs={"pubofemoral": (2, 6e3)})
+
+
+@pytest.fixture(scope="module")
+def tlem_dir(shared_data):
+    path = shared_data / "tlem2"
+    if not path.is_dir():
+        pytest.skip(f"TLEM 2.0 tables not found at {path}")
+    return path
+
+
+def test_tlem2_ligaments_from_its_tables_keep_the_thesis_stiffness(tlem_dir):
+    from hipocp.tlem.model import tlem2_model
+
+    model = tlem2_model(tlem_dir)
+    lig = model.ligaments
+    counts = {b: lig.bundles.count(b) for b in dict.fromkeys(lig.bundles)}
+    assert counts == {
+        "ischiofemoral": 2,
+        "iliofemoral_inferior": 3,
+        "iliofemoral_superior": 3,
+        "pubofemoral": 3,
+        "ligamentum_teres": 1,
+    }
+    for bundle, (n, k) in ZOU_SPRINGS.items():
+        total = sum(x.stiffness_n_per_m for x in lig.ligaments if x.bundle == bundle)
+        assert total == pytest.approx(n * k)
+    # attachments near the joint: within 10 cm of the hip centre
+    assert np.linalg.norm(lig.pelvis_points_m, axis=0).max() < 0.1
+    assert np.linalg.norm(lig.femur_points_m, axis=0).max() < 0.1
+    scaled = tlem2_model(tlem_dir, height_m=1.72, body_mass_kg=78.0).ligaments
+    ratio = scaled.slack_length_m / lig.slack_length_m
+    np.testing.assert_allclose(ratio, ratio[0], rtol=1e-12)
+    assert tlem2_model(tlem_dir, ligaments=False).ligaments is None
+
+
+def test_tlem2_ligament_on_a_wrong_segment_is_named(tlem_dir, tmp_path):
+    import shutil
+
+    from hipocp.tlem.model import tlem2_model
+
+    for f in tlem_dir.iterdir():
+        shutil.copy(f, tmp_path / f.name)
+    path = tmp_path / "tableA4_ligament_lines_of_action.csv"
+    text = path.read_text().splitlines()
+    i = next(k for k, line in enumerate(text) if line.startswith(",,Insertion,Femur"))
+    text[i] = text[i].replace(",,Insertion,Femur", ",,Insertion,Tibia")
+    path.write_text("\n".join(text) + "\n")
+    with pytest.raises(ValueError, match=r"ligament 'Ischiofemoral 1': insertion on segment"):
+        tlem2_model(tmp_path)
+
+
+@pytest.mark.slow
+def test_opensim_tutorial_with_a_ligament_file(shared_data, tmp_path):
+    from hipocp.muscles.ligaments import write_ligament_csv
+    from problems.opensim_tutorial import tutorial_problem
+
+    path = write_ligament_csv(generic_ligaments(), tmp_path / "capsule.csv")
+    problem, _ = tutorial_problem(shared_data, n_instants=21, ligaments=path)
+    res = solve(problem, progress=False)
+    assert res.solved.all()
+    assert sorted(res.ligament_bundle_names) == sorted(ZOU_SPRINGS)
+    assert np.nanmax(res.ligament_bundle_forces_n()) > 10.0
+    assert np.abs(res.force_residual_n).max() < 1e-6 * res.body_weight_n
+    with pytest.raises(ValueError, match=r"no stiffness for ligament\(s\) \['zona_orbicularis'\]"):
+        bad = tmp_path / "bad.csv"
+        bad.write_text(
+            "ligament,segment,x_m,y_m,z_m\nzona_orbicularis,pelvis,0,0,0\n"
+            "zona_orbicularis,femur,0,-0.05,0\n"
+        )
+        tutorial_problem(shared_data, n_instants=5, ligaments=bad)
