@@ -37,18 +37,11 @@ ROOT = Path(__file__).resolve().parents[1]
 TRIAL = "opensim-gait2392"
 
 
-def tutorial_problem(
-    data_dir: Path,
-    *,
-    n_instants=81,
-    equilibrium="leg",
-    inertia=True,
-    passive_force=False,
-    ligaments=None,
-):
+def tutorial_problem(data_dir: Path, *, n_instants=81, ligaments=None, **options):
     """The tutorial's stance as a rigid hipocp problem (muscle capacity as OpenSim's static
-    optimisation uses it; ``passive_force`` adds the passive fibre force, which OpenSim's
-    leaves out; ``ligaments``: a ligament file)."""
+    optimisation uses it; ``options`` of :func:`opensim_stance`: ``equilibrium`` (``"leg"``),
+    ``inertia`` (on), ``passive_force`` (off, as OpenSim's); ``ligaments``: a ligament file)."""
+    options = {"equilibrium": "leg", "inertia": True} | options
     d = Path(data_dir) / TRIAL
     muscles, stance, info = opensim_stance(
         d / "subject01_simbody_adjusted.osim",
@@ -57,10 +50,8 @@ def tutorial_problem(
         grf_path=d / "subject01_walk1_grf.mot",
         n_instants=n_instants,
         kinematics_cutoff_hz=None,  # the setup's lowpass_cutoff_frequency_for_coordinates = -1
-        equilibrium=equilibrium,
-        inertia=inertia,
-        passive_force=passive_force,
         ligaments=ligaments,
+        **options,
     )
     problem = Problem(
         model=muscles,
@@ -69,7 +60,7 @@ def tutorial_problem(
         mode="rigid",
         n_instants=n_instants,
         terms=(builtin_term("activation_squared"),),
-        name=f"subject01_walk1_{equilibrium}",
+        name=f"subject01_walk1_{options['equilibrium']}",
     ).with_options(reserve_weight=1e6)
     return problem, info
 
@@ -87,11 +78,7 @@ def main(argv=None) -> dict:
     ref_t, ref_f = read_reference_reaction(
         args.data_dir / TRIAL / "reference" / "subject01_JointReaction_ReactionLoads.sto"
     )
-    capsule = write_ligament_csv(
-        generic_ligaments(),
-        out / "generic_ligaments.csv",
-        comment="the generic hip capsule (hipocp frames), used here as a user-given file",
-    )
+    capsule = write_ligament_csv(generic_ligaments(), out / "generic_ligaments.csv")
     summary, runs = {}, {}
     for label, kw in {
         "rigid, whole leg, inertia": {"equilibrium": "leg", "inertia": True},
