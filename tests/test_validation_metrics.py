@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import pytest
 
@@ -171,3 +173,34 @@ def test_opensim_joint_reaction_reads_as_a_measured_series(shared_data):
     peak = np.linalg.norm(np.column_stack([table.column(prefix + a) for a in "xyz"]), axis=1)
     assert m.magnitude_bw.max() == pytest.approx(peak[inside].max() / bw, rel=1e-9)
     assert m.stance_pct[0] == 0.0 and m.stance_pct[-1] == 100.0
+
+
+def _agreement_inputs(n_ref: int):
+    """A double-peaked HCF at 101 instants and the same curve sampled at ``n_ref`` times."""
+    from types import SimpleNamespace
+
+    def curve(t):
+        peaks = np.exp(-(((t - 0.25) / 0.08) ** 2)) + np.exp(-(((t - 0.75) / 0.08) ** 2))
+        return np.column_stack([0.2 * peaks, -3.0 * peaks, 0.1 * peaks]) * 700.0
+
+    t = np.linspace(0.0, 1.0, 101)
+    res = SimpleNamespace(time_s=t, hcf_femur_n=curve(t), body_weight_n=700.0)
+    ref_t = np.linspace(0.0, 1.0, n_ref)
+    return res, ref_t, curve(ref_t)
+
+
+def test_reaction_agreement_warns_about_a_coarse_reference(caplog):
+    """A reference sampled 6 times over stance (an OpenSim analysis with step_interval 10)
+    is warned about, and its interpolation alone differs from the exact curve; sampled at
+    every frame it agrees."""
+    from hipocp.studies.validation import reaction_agreement
+
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        coarse = reaction_agreement(*_agreement_inputs(6))
+    assert "the reference has 6 samples" in caplog.text
+    assert coarse["reference_samples"] == 6 and coarse["rms_diff_pct_of_peak"] > 5.0
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="hipocp"):
+        fine = reaction_agreement(*_agreement_inputs(101))
+    assert caplog.text == ""
+    assert fine["reference_samples"] == 101 and fine["rms_diff_pct_of_peak"] < 1e-9

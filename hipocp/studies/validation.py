@@ -4,6 +4,7 @@ and with a measured (in vivo) hip contact force series."""
 from __future__ import annotations
 
 import csv
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,6 +12,14 @@ import numpy as np
 
 from hipocp.opensim.files import read_storage
 from hipocp.results import Results
+
+log = logging.getLogger("hipocp")
+
+# fewer reference samples than this over the compared window: linear interpolation through them
+# cuts the double-peaked stance curve (OpenSim's analyses write every step_interval-th frame;
+# every 10th frame of a 60 Hz trial is 5-6 samples over a stance, whose interpolation alone
+# differs from the full output by about 8 % RMS of the peak)
+MIN_REFERENCE_SAMPLES = 20
 
 OPENSIM_HIP_ON_FEMUR = "hip_r_on_femur_r_in_femur_r_f"
 
@@ -28,8 +37,11 @@ def reaction_agreement(
     """RMS and peak differences of the HCF against a reference, over the results' instants.
 
     The reference is interpolated linearly to the instants (which must lie inside its time
-    range). ``rms_diff_bw`` is the RMS over instants of the norm of the vector difference;
-    ``*_pct_of_peak`` are relative to the reference's peak magnitude over the same instants.
+    range); ``reference_samples`` counts its samples over them, and fewer than
+    ``MIN_REFERENCE_SAMPLES`` are warned about (e.g. an OpenSim analysis run with a
+    ``step_interval`` above 1). ``rms_diff_bw`` is the RMS over instants of the norm of the
+    vector difference; ``*_pct_of_peak`` are relative to the reference's peak magnitude over
+    the same instants.
     """
     if frame not in ("femur", "pelvis"):
         raise ValueError(f"frame must be 'femur' or 'pelvis', got {frame!r}")
@@ -37,6 +49,18 @@ def reaction_agreement(
     if t[0] < ref_time_s[0] - 1e-9 or t[-1] > ref_time_s[-1] + 1e-9:
         raise ValueError(
             f"the reference covers {ref_time_s[0]}-{ref_time_s[-1]} s, the results {t[0]}-{t[-1]} s"
+        )
+    ref_time_s = np.asarray(ref_time_s)
+    n_ref = int(np.sum((ref_time_s >= t[0] - 1e-9) & (ref_time_s <= t[-1] + 1e-9)))
+    if n_ref < MIN_REFERENCE_SAMPLES:
+        log.warning(
+            "the reference has %d samples over the results' %.3f-%.3f s (fewer than %d): its "
+            "linear interpolation to the instants cuts its peaks and the differences include "
+            "that error (write the reference at every frame, e.g. OpenSim's step_interval 1)",
+            n_ref,
+            t[0],
+            t[-1],
+            MIN_REFERENCE_SAMPLES,
         )
     ref = np.column_stack([np.interp(t, ref_time_s, c) for c in np.asarray(ref_force_n).T])
     ours = res.hcf_femur_n if frame == "femur" else res.hcf_pelvis_n
@@ -58,6 +82,7 @@ def reaction_agreement(
         "peak_diff_pct_of_peak": float(100 * (our_peak - ref_peak) / ref_peak),
         "peak_time_s": float(t[np.argmax(our_mag)]),
         "reference_peak_time_s": float(t[np.argmax(ref_mag)]),
+        "reference_samples": n_ref,
     }
 
 
