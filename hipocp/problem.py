@@ -105,19 +105,24 @@ DEFAULT_RESERVE_WEIGHT = 1.0e5
 enough that the reserves stay below 1 N·m on the default stance (they are reported)."""
 
 
-def default_problem(*, n_instants: int = 101, mode: str = "coupled") -> Problem:
+def default_problem(
+    *, n_instants: int = 101, mode: str = "coupled", ligament_slack: str = "gait_range"
+) -> Problem:
     """Generic model scaled to the representative walking stance, generic lunate cartilage.
 
     Whole-leg equilibrium (hip, knee and ankle) with the leg's inertia from the stance's
     kinematics, and reserve moments at every equilibrium coordinate penalised by
-    :data:`DEFAULT_RESERVE_WEIGHT`.
+    :data:`DEFAULT_RESERVE_WEIGHT`. ``ligament_slack`` names the capsule's slack-length
+    assumption (:data:`hipocp.muscles.ligaments.SLACK_ASSUMPTIONS`).
     """
     from hipocp.generic.cartilage import generic_cartilage
     from hipocp.generic.model import generic_model
     from hipocp.generic.stance import representative_stance
 
     trial = representative_stance()
-    model = generic_model(height_m=trial.height_m, body_mass_kg=trial.body_mass_kg)
+    model = generic_model(
+        height_m=trial.height_m, body_mass_kg=trial.body_mass_kg, ligament_slack=ligament_slack
+    )
     return Problem(
         model=model,
         trial=trial,

@@ -6,7 +6,8 @@ its static optimisation uses it: force-length-velocity, pennation, activation fr
 min_control; whole-leg moment equilibrium; the leg's inertia; no ligaments, as OpenSim's
 static optimisation has none) and compares the right hip reaction on the femur, in the femur
 frame, with OpenSim's JointReaction output. Then the same with the generic hip capsule
-ligaments given as a ligament file, the hip-only, quasi-static and passive-force variants,
+ligaments given as a ligament file (slack over the normal gait range, the default, and zero
+strain at neutral), the hip-only, quasi-static and passive-force variants,
 and the coupled mode with coupled-versus-uncoupled differences::
 
     python problems/opensim_tutorial.py [--data-dir ../shared/data] [--out DIR]
@@ -83,6 +84,10 @@ def main(argv=None) -> dict:
     for label, kw in {
         "rigid, whole leg, inertia": {"equilibrium": "leg", "inertia": True},
         "rigid, whole leg, inertia, generic capsule ligaments": {"ligaments": capsule},
+        "rigid, whole leg, inertia, generic capsule, zero strain at neutral": {
+            "ligaments": capsule,
+            "ligament_slack": "neutral",
+        },
         "rigid, hip only, inertia": {"equilibrium": "hip", "inertia": True},
         "rigid, whole leg, quasi-static": {"equilibrium": "leg", "inertia": False},
         "rigid, whole leg, inertia, passive force": {"passive_force": True},

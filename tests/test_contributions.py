@@ -12,7 +12,9 @@ from hipocp.studies.contributions import Contributions, muscle_contributions
 
 @pytest.fixture(scope="module")
 def problem():
-    return default_problem(n_instants=14)
+    # zero strain at neutral, so that the capsule carries load in this stance (with the default
+    # gait-range slack lengths it stays slack throughout)
+    return default_problem(n_instants=14, ligament_slack="neutral")
 
 
 @pytest.mark.parametrize("mode", ["coupled", "rigid", "uncoupled"])

@@ -237,7 +237,7 @@ def test_gluteus_medius_carries_single_support(coupled):
 @pytest.mark.xfail(
     strict=True,
     reason="rectus femoris, a hip flexor and abductor, peaks at about 430 N at 68 % of stance "
-    "against a gluteus medius peak of about 814 N (ratio 0.53); see docs/whole_leg.md",
+    "against a gluteus medius peak of about 830 N (ratio 0.52); see docs/whole_leg.md",
 )
 def test_rectus_femoris_peak_at_most_half_the_gluteus_medius_peak(coupled):
     gm = sum(coupled.force(g) for g in GLUTEUS_MEDIUS)
@@ -250,12 +250,31 @@ def test_reserves_below_one_newton_metre_at_every_instant(coupled):
     assert coupled.summary()["max_reserve_nm"] < 1.0
 
 
-def test_ligaments_share_the_joint_load_and_are_reported(coupled, uncoupled):
+def test_ligaments_are_reported_and_slack_within_the_gait_range(coupled, uncoupled):
+    """Slack lengths over the normal gait range (the default): the representative stance stays
+    inside that range, so the capsule is slack at every instant and takes no share."""
+    s = coupled.summary()
+    assert s["ligament_slack_lengths"].startswith("slack up to the edge of the normal gait range")
+    assert s["max_ligament_force_n"] < 1e-6
+    assert s["ligament_share_of_joint_load_at_peak_hcf_pct"] < 1e-6
+    assert np.all(uncoupled.contact_residual_bw < 1e-6)
+    assert compare(coupled, uncoupled)["coupled_vs_uncoupled_hcf_max_diff_pct"] < 1.0
+
+
+@pytest.mark.slow
+def test_ligaments_share_the_joint_load_with_zero_strain_at_neutral():
+    """The former assumption, zero strain at neutral: the capsule is taut in parts of the
+    stance; in the uncoupled route it takes its share once the contact-only solve gives u."""
+    problem = default_problem(n_instants=101, ligament_slack="neutral")
+    coupled, uncoupled = (
+        solve(problem.with_mode(m), progress=False) for m in ("coupled", "uncoupled")
+    )
+    assert coupled.solved.all() and uncoupled.solved.all()
     s = coupled.summary()
     assert 0.0 < s["max_ligament_force_n"] < 0.5 * coupled.body_weight_n
     assert 0.0 < s["ligament_share_of_joint_load_at_peak_hcf_pct"] < 10.0
     assert s["ligament_slack_lengths"].startswith("zero strain")
-    # in the uncoupled route the capsule takes its share once the contact-only solve gives u
+    assert np.abs(coupled.force_residual_n).max() < 1e-6 * coupled.body_weight_n
     assert np.all(uncoupled.contact_residual_bw < 1e-6)
     assert compare(coupled, uncoupled)["coupled_vs_uncoupled_hcf_max_diff_pct"] < 1.0
 

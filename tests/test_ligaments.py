@@ -95,7 +95,7 @@ def test_ligament_only_analytic_case_in_the_nlp():
 
 
 def test_generic_ligaments_follow_the_thesis_springs():
-    lig = generic_ligaments()
+    lig = generic_ligaments(slack="neutral")
     for bundle, (n, k) in ZOU_SPRINGS.items():
         springs = [x for x in lig.ligaments if x.bundle == bundle]
         assert len(springs) == n
@@ -105,12 +105,64 @@ def test_generic_ligaments_follow_the_thesis_springs():
     np.testing.assert_allclose(lig.slack_length_m, neutral, rtol=1e-12)
     tension, _ = ligament_forces(lig, lig.pelvis_points_m, lig.femur_points_m)
     assert np.all(tension < 1e-20)  # round-off in the length only
+    assert lig.slack_pose.startswith("zero strain at the neutral pose")
+
+
+def _grid_rotations():
+    """The gait range of GAIT_RANGE_DEG, rebuilt here from the stated bounds."""
+    from hipocp.vocab import rot_zxy
+
+    f, a, r = (np.deg2rad(np.linspace(lo, hi, 5)) for lo, hi in ((-20, 40), (-10, 10), (-10, 10)))
+    return [rot_zxy(x, y, z) for x in f for y in a for z in r]
+
+
+def test_gait_range_slack_lengths_are_the_longest_over_the_gait_range():
+    lig = generic_ligaments()
+    assert lig.slack_pose.startswith("slack up to the edge of the normal gait range")
+    lengths = np.array(
+        [
+            np.linalg.norm(lig.pelvis_points_m - r @ lig.femur_points_m, axis=0)
+            for r in _grid_rotations()
+        ]
+    )
+    np.testing.assert_allclose(lig.slack_length_m, lengths.max(axis=0), rtol=1e-12)
+    neutral = generic_ligaments(slack="neutral").slack_length_m
+    assert np.all(lig.slack_length_m > neutral)
+    for r in _grid_rotations():  # slack everywhere in the gait range
+        tension, _ = ligament_forces(lig, lig.pelvis_points_m, r @ lig.femur_points_m)
+        assert np.all(tension < 1e-9)
+
+
+@pytest.mark.parametrize(
+    ("angles_deg", "taut"),
+    [
+        ((-35.0, 0.0, 0.0), "iliofemoral_inferior"),  # extension
+        ((0.0, -30.0, 0.0), "pubofemoral"),  # abduction
+        ((0.0, 0.0, 30.0), "ischiofemoral"),  # internal rotation
+        ((90.0, 0.0, 20.0), "ischiofemoral"),  # internal rotation in flexion
+    ],
+)
+def test_gait_range_capsule_engages_beyond_the_range_as_the_anatomy_describes(angles_deg, taut):
+    from hipocp.vocab import rot_zxy
+
+    lig = generic_ligaments()
+    femur = rot_zxy(*np.deg2rad(angles_deg)) @ lig.femur_points_m
+    tension, _ = ligament_forces(lig, lig.pelvis_points_m, femur)
+    bundles = np.array(lig.bundles)
+    totals = {b: tension[bundles == b].sum() for b in set(lig.bundles)}
+    assert totals[taut] > 1.0
+    assert totals[taut] == max(totals.values())
+
+
+def test_unknown_slack_assumption_is_named():
+    with pytest.raises(ValueError, match=r"unknown slack-length assumption 'taut'.*gait_range"):
+        generic_ligaments(slack="taut")
 
 
 def test_anterior_capsule_tightens_in_extension_posterior_in_flexion():
     from hipocp.vocab import rot_z
 
-    lig = generic_ligaments()
+    lig = generic_ligaments(slack="neutral")
     bundles = np.array(lig.bundles)
     for angle, taut in ((-20.0, "iliofemoral_inferior"), (60.0, "ischiofemoral")):
         femur = rot_z(np.deg2rad(angle)) @ lig.femur_points_m
@@ -156,9 +208,13 @@ def test_ligament_file_round_trip(tmp_path):
         "pubofemoral,pelvis,0.02,0.0,-0.02\npubofemoral,femur,0.01,-0.05,0.02\n"
     )
     bundles = read_ligament_csv(path)
-    lig = slack_at_pose(bundles, np.eye(3), springs={"pubofemoral": (1, 6e3)})
+    lig = slack_at_pose(bundles, np.eye(3), springs={"pubofemoral": (1, 6e3)}, slack="neutral")
     assert lig.names == ("pubofemoral_1",)
     assert lig.slack_length_m[0] == pytest.approx(np.linalg.norm([0.01, 0.05, -0.04]))
+    p, s = np.array([0.02, 0.0, -0.02]), np.array([0.01, -0.05, 0.02])
+    longest = max(np.linalg.norm(p - r @ s) for r in _grid_rotations())
+    lig = slack_at_pose(bundles, np.eye(3), springs={"pubofemoral": (1, 6e3)})
+    assert lig.slack_length_m[0] == pytest.approx(longest, rel=1e-12)
     with pytest.raises(ValueError, match=r"ligament 'pubofemoral': 1 pelvis and 1 femur points"):
         slack_at_pose(bundles, np.eye(3), springs={"pubofemoral": (2, 6e3)})
 
@@ -190,6 +246,14 @@ def test_tlem2_ligaments_from_its_tables_keep_the_thesis_stiffness(tlem_dir):
     # attachments near the joint: within 10 cm of the hip centre
     assert np.linalg.norm(lig.pelvis_points_m, axis=0).max() < 0.1
     assert np.linalg.norm(lig.femur_points_m, axis=0).max() < 0.1
+    # the same slack assumption as every model: longer than at neutral, slack over the gait range
+    assert lig.slack_pose.startswith("slack up to the edge of the normal gait range (the TLEM")
+    neutral = tlem2_model(tlem_dir, ligament_slack="neutral").ligaments
+    assert neutral.slack_pose.startswith("zero strain at the neutral pose of the TLEM 2.0")
+    assert np.all(lig.slack_length_m > neutral.slack_length_m)
+    for r in _grid_rotations():
+        tension, _ = ligament_forces(lig, lig.pelvis_points_m, r @ lig.femur_points_m)
+        assert np.all(tension < 1e-9)
     scaled = tlem2_model(tlem_dir, height_m=1.72, body_mass_kg=78.0).ligaments
     ratio = scaled.slack_length_m / lig.slack_length_m
     np.testing.assert_allclose(ratio, ratio[0], rtol=1e-12)
@@ -218,12 +282,25 @@ def test_opensim_tutorial_with_a_ligament_file(shared_data, tmp_path):
     from problems.opensim_tutorial import tutorial_problem
 
     path = write_ligament_csv(generic_ligaments(), tmp_path / "capsule.csv")
-    problem, _ = tutorial_problem(shared_data, n_instants=21, ligaments=path)
+    # zero strain at neutral: the iliofemoral bands pull in the subject's 20 deg of extension
+    problem, _ = tutorial_problem(
+        shared_data, n_instants=21, ligaments=path, ligament_slack="neutral"
+    )
     res = solve(problem, progress=False)
     assert res.solved.all()
+    assert problem.model.ligaments.slack_pose.startswith("zero strain at the neutral pose")
     assert sorted(res.ligament_bundle_names) == sorted(ZOU_SPRINGS)
     assert np.nanmax(res.ligament_bundle_forces_n()) > 10.0
     assert np.abs(res.force_residual_n).max() < 1e-6 * res.body_weight_n
+    # slack over the normal gait range (the default): the capsule stays slack in this walk and
+    # the hip reaction is the one without ligaments
+    problem, _ = tutorial_problem(shared_data, n_instants=21, ligaments=path)
+    assert problem.model.ligaments.slack_pose.startswith("slack up to the edge")
+    res = solve(problem, progress=False)
+    assert res.solved.all()
+    assert np.nanmax(res.ligament_bundle_forces_n()) < 1e-6
+    bare = solve(tutorial_problem(shared_data, n_instants=21)[0], progress=False)
+    np.testing.assert_allclose(res.hcf_pelvis_n, bare.hcf_pelvis_n, atol=1e-6 * res.body_weight_n)
     with pytest.raises(ValueError, match=r"no stiffness for ligament\(s\) \['zona_orbicularis'\]"):
         bad = tmp_path / "bad.csv"
         bad.write_text(

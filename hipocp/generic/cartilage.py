@@ -372,7 +372,7 @@ def generic_cartilage(
     poisson: float = 0.49,
     law: str = "linear",
     clearance_m: float = 0.0,
-    smoothing_m: float = 2.0e-8,
+    smoothing_m: float = 5.0e-9,
     name: str = "generic lunate cartilage",
     **geometry,
 ) -> Cartilage:
@@ -408,9 +408,11 @@ def generic_cartilage(
         the peak pressure (a larger mismatch concentrates the load at the dome); the segmented
         pairs of :func:`hipocp.contact.surfaces.load_pair` carry their own gaps instead.
     smoothing_m : float
-        Width of the smooth positive part in the NLP, 2e-8 m: a congruent pair has many faces
-        near zero penetration, each adding up to half the width; at this width the smoothed
-        resultant stays within 0.02 % of the exact law over the default stance.
+        Width of the smooth positive part in the NLP, 5e-9 m: a congruent pair has many faces
+        near zero penetration, each adding up to half the width (an absolute error, largest
+        relative to the small joint load at toe-off); at this width the smoothed resultant
+        stays within 0.03 % of the exact law over the default stance (2e-8 m gave 0.26 % at
+        toe-off, where the joint load is 25 N with the capsule slack).
     name
         Passed to :class:`~hipocp.contact.Cartilage`.
     **geometry

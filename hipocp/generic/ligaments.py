@@ -19,8 +19,9 @@ behind. No coordinate was copied from the TLEM 2.0 or OpenSim files; all are est
 * ligamentum teres from the acetabular notch and transverse ligament to the fovea of the head.
 
 Springs per ligament and their stiffness: :data:`hipocp.muscles.ligaments.ZOU_SPRINGS`.
-Slack lengths: zero strain in the neutral pose (:func:`hipocp.muscles.ligaments.slack_at_pose`),
-a stated assumption whose effect on the HCF is reported by ``problems/walking_default.py``.
+Slack lengths: by default slack up to the edge of the normal gait range of hip motion, or zero
+strain at the neutral pose (:func:`hipocp.muscles.ligaments.slack_at_pose`), a stated assumption
+whose effect on the HCF is reported by ``problems/walking_default.py``.
 """
 
 from __future__ import annotations
@@ -54,11 +55,11 @@ ATTACHMENTS = {
 }
 
 
-def generic_ligaments() -> LigamentSet:
-    """The generic hip capsule ligaments (1.75 m reference subject), zero strain at the neutral
-    pose."""
+def generic_ligaments(*, slack: str = "gait_range") -> LigamentSet:
+    """The generic hip capsule ligaments (1.75 m reference subject), slack lengths after
+    ``slack`` (:data:`hipocp.muscles.ligaments.SLACK_ASSUMPTIONS`)."""
     bundles = {
         name: (spread(*pelvis, ZOU_SPRINGS[name][0]), spread(*femur, ZOU_SPRINGS[name][0]))
         for name, (pelvis, femur) in ATTACHMENTS.items()
     }
-    return slack_at_pose(bundles, np.eye(3))
+    return slack_at_pose(bundles, np.eye(3), pose="the generic model", slack=slack)

@@ -31,11 +31,14 @@ def generic_model(
     body_mass_kg: float | None = None,
     whole_leg: bool = True,
     ligaments: bool = True,
+    ligament_slack: str = "gait_range",
 ) -> Model:
     """The generic model, optionally scaled linearly to a subject's height and mass.
 
     ``whole_leg=False`` gives the hip-only model (no knee or ankle equilibrium or muscles);
-    ``ligaments=False`` leaves out the hip capsule ligaments (:mod:`hipocp.generic.ligaments`).
+    ``ligaments=False`` leaves out the hip capsule ligaments (:mod:`hipocp.generic.ligaments`);
+    ``ligament_slack`` names their slack-length assumption
+    (:data:`hipocp.muscles.ligaments.SLACK_ASSUMPTIONS`).
     """
     from hipocp.generic.leg_muscles import generic_leg_muscles
     from hipocp.generic.ligaments import generic_ligaments
@@ -73,7 +76,7 @@ def generic_model(
         muscles=generic_muscles(),
         leg_muscles=generic_leg_muscles(),
         extra_coordinates=LEG_COORDINATES,
-        ligaments=generic_ligaments() if ligaments else None,
+        ligaments=generic_ligaments(slack=ligament_slack) if ligaments else None,
         foot_points_m={
             "heel": (heel_x, -ankle_height, 0.0),
             "toe": (toe_x, -ankle_height, 0.0),

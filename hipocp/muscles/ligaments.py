@@ -21,10 +21,22 @@ after Zou et al.: ischiofemoral 8 springs of 5 N/mm, inferior iliofemoral 6 of 1
 superior iliofemoral 6 of 16 N/mm, pubofemoral 6 of 6 N/mm, ligamentum teres 6 of 12 N/mm
 (:data:`ZOU_SPRINGS`).
 
-Slack lengths are an assumption, stated with the set (``slack_pose``): by default every spring
-is just slack, at zero strain, with the hip in the neutral standing pose (all hip angles zero),
-:func:`slack_at_pose`. Ligament files (:func:`read_ligament_csv`) give attachments for models
-that carry none.
+Slack lengths are an assumption, stated with the set (``slack_pose``), chosen by name
+(:data:`SLACK_ASSUMPTIONS`) and applied identically to every model by :func:`slack_at_pose`:
+
+* ``"gait_range"`` (the default): each spring's slack length is its greatest length over the
+  hip poses of normal walking (:data:`GAIT_RANGE_DEG`), times :data:`GAIT_RANGE_PRESTRAIN`
+  (1: zero strain at the pose of the range that stretches it most). The capsule is then slack
+  throughout a normal gait and engages only beyond it, towards the ends of the range of motion,
+  as the cadaver studies describe it: the iliofemoral ligament restrains extension and external
+  rotation, the ischiofemoral internal rotation, the pubofemoral abduction and extension, each
+  near the end of range and little in the mid-range (Fuss & Bacher 1991, Am J Anat 192:1-13;
+  Hewitt et al. 2002, J Arthroplasty 17:82-89; Martin et al. 2008, Arthroscopy 24:188-195;
+  van Arkel et al. 2015, Bone Joint J 97-B:484-491).
+* ``"neutral"``: zero strain in the neutral standing pose (all hip angles zero), the former
+  default; it makes the iliofemoral bands pull hundreds of newtons in terminal stance.
+
+Ligament files (:func:`read_ligament_csv`) give attachments for models that carry none.
 """
 
 from __future__ import annotations
@@ -48,6 +60,63 @@ ZOU_SPRINGS = {
 """Ligament -> (number of springs, stiffness per spring in N/m), after Zou et al."""
 
 SEGMENTS = ("pelvis", "femur")
+
+GAIT_RANGE_DEG = {"flexion": (-20.0, 40.0), "adduction": (-10.0, 10.0), "rotation": (-10.0, 10.0)}
+"""Hip angles of normal walking (degrees; flexion, adduction and internal rotation positive,
+hipocp's hip sequence :func:`hipocp.vocab.rot_zxy`): the normative means of Kadaba et al.
+(1990, J Orthop Res 8:383-392) and Perry & Burnfield (2010, Gait Analysis, ch. 9) reach about
+30-35 deg of flexion at initial contact and 10 deg of extension in terminal stance, about 7-10
+deg of adduction and of abduction and under 10 deg of rotation either way; the bounds add
+about two inter-subject SD (5 deg) to those means, rounded, so that the range covers most
+normal walkers. A chosen envelope: the slack lengths, hence the ligament forces, follow it."""
+
+GAIT_RANGE_PRESTRAIN = 1.0
+"""Slack length over the greatest length in :data:`GAIT_RANGE_DEG` (1: slack up to the edge of
+the gait range, taut beyond it). A chosen number."""
+
+GAIT_RANGE_STEPS = 5
+"""Angles per hip axis in the grid over :data:`GAIT_RANGE_DEG` (5 x 5 x 5 poses)."""
+
+SLACK_ASSUMPTIONS = ("gait_range", "neutral")
+"""Names of the slack-length assumptions of :func:`slack_at_pose`."""
+
+
+def gait_range_rotations() -> np.ndarray:
+    """The femur's orientations in the pelvis frame over :data:`GAIT_RANGE_DEG`, (P, 3, 3)."""
+    from hipocp.vocab import rot_zxy
+
+    axes = [
+        np.deg2rad(np.linspace(*GAIT_RANGE_DEG[k], GAIT_RANGE_STEPS))
+        for k in ("flexion", "adduction", "rotation")
+    ]
+    return np.array([rot_zxy(f, a, r) for f in axes[0] for a in axes[1] for r in axes[2]])
+
+
+def slack_lengths_m(pelvis: np.ndarray, femur_neutral: np.ndarray, slack: str) -> np.ndarray:
+    """Slack lengths (n,) of springs from ``pelvis`` (n, 3) to ``femur_neutral`` (n, 3), the
+    femur points in the pelvis frame at the neutral pose, under the assumption ``slack``
+    (:data:`SLACK_ASSUMPTIONS`); the femur turns about the hip centre (the origin)."""
+    if slack == "neutral":
+        return np.linalg.norm(pelvis - femur_neutral, axis=1)
+    if slack == "gait_range":
+        moved = np.einsum("pij,nj->pni", gait_range_rotations(), femur_neutral)
+        return GAIT_RANGE_PRESTRAIN * np.linalg.norm(pelvis[None] - moved, axis=2).max(axis=0)
+    raise ValueError(f"unknown slack-length assumption {slack!r}; known: {SLACK_ASSUMPTIONS}")
+
+
+def slack_description(slack: str, model: str) -> str:
+    """The assumption ``slack`` in words, as results report it."""
+    if slack == "neutral":
+        return f"zero strain at the neutral pose of {model} (hip angles zero)"
+    if slack == "gait_range":
+        r = GAIT_RANGE_DEG
+        return (
+            f"slack up to the edge of the normal gait range ({model}): greatest length over hip "
+            f"flexion {r['flexion'][0]:g} to {r['flexion'][1]:g} deg, adduction "
+            f"{r['adduction'][0]:g} to {r['adduction'][1]:g} deg, rotation {r['rotation'][0]:g} "
+            f"to {r['rotation'][1]:g} deg, times {GAIT_RANGE_PRESTRAIN:g}"
+        )
+    raise ValueError(f"unknown slack-length assumption {slack!r}; known: {SLACK_ASSUMPTIONS}")
 
 
 @dataclass(frozen=True)
@@ -214,19 +283,23 @@ def slack_at_pose(
     femur_rotation: np.ndarray,
     *,
     springs: dict[str, tuple[int, float]] | None = None,
-    pose: str = "the neutral pose (hip angles zero)",
+    pose: str = "the generic model",
+    slack: str = "gait_range",
 ) -> LigamentSet:
-    """Springs whose slack lengths are their lengths at one hip pose (zero strain there).
+    """Springs whose slack lengths follow the assumption ``slack`` (:data:`SLACK_ASSUMPTIONS`).
 
     Parameters
     ----------
     bundles : ligament -> (pelvis points, femur points), each (n, 3) in their segment frames
         (the springs' attachments, one row per spring).
-    femur_rotation : the femur's orientation in the pelvis frame at that pose.
+    femur_rotation : the femur's orientation in the pelvis frame at the neutral pose.
     springs : ligament -> (number of springs, stiffness N/m); :data:`ZOU_SPRINGS` by default.
-    pose : the pose, in words (the stated assumption).
+    pose : the model, in words (it goes into the stated assumption).
+    slack : ``"gait_range"`` (slack over the normal gait range) or ``"neutral"`` (zero strain
+        at the neutral pose).
     """
     springs = ZOU_SPRINGS if springs is None else springs
+    slack_description(slack, pose)  # refuses an unknown assumption before any work
     out = []
     for bundle, (pelvis, femur) in bundles.items():
         if bundle not in springs:
@@ -238,12 +311,19 @@ def slack_at_pose(
                 f"ligament {bundle!r}: {len(pelvis)} pelvis and {len(femur)} femur points for "
                 f"{n} springs"
             )
+        lengths = slack_lengths_m(pelvis, femur @ np.asarray(femur_rotation).T, slack)
         for i in range(n):
-            length = float(np.linalg.norm(pelvis[i] - femur_rotation @ femur[i]))
             out.append(
-                Ligament(f"{bundle}_{i + 1}", bundle, tuple(pelvis[i]), tuple(femur[i]), k, length)
+                Ligament(
+                    f"{bundle}_{i + 1}",
+                    bundle,
+                    tuple(pelvis[i]),
+                    tuple(femur[i]),
+                    k,
+                    float(lengths[i]),
+                )
             )
-    return LigamentSet(tuple(out), slack_pose=f"zero strain at {pose}")
+    return LigamentSet(tuple(out), slack_pose=slack_description(slack, pose))
 
 
 def spread(start, end, n: int) -> np.ndarray:

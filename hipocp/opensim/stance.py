@@ -255,6 +255,7 @@ def opensim_stance(
     allow_implausible: bool = False,
     fill_gaps: bool = False,
     ligaments=None,
+    ligament_slack: str = "gait_range",
 ) -> tuple[MuscleSet, StanceLoads, StanceInfo]:
     """Prepare an OpenSim trial for :class:`hipocp.problem.Problem`.
 
@@ -262,7 +263,9 @@ def opensim_stance(
     pelvis points are in hipocp's pelvis frame (the hip joint's parent frame, origin at the
     joint centre) and femur points in the OpenSim femur body's frame; the springs of
     :data:`~hipocp.muscles.ligaments.ZOU_SPRINGS` are used for the ligaments it names and their
-    slack lengths are their lengths with every coordinate at zero.
+    slack lengths follow ``ligament_slack`` (:data:`~hipocp.muscles.ligaments.SLACK_ASSUMPTIONS`)
+    from the pose with every coordinate at zero, the femur turned about the hip centre in
+    hipocp's pelvis frame, as for every model.
 
     Returns the muscle set of the leg (hip-crossing muscles, or every muscle of the leg with
     ``equilibrium="leg"``), the stance instant by instant and how it was processed.
@@ -428,7 +431,9 @@ def opensim_stance(
 
     lig_set = None
     if ligaments is not None:
-        lig_set = _osim_ligaments(osim, ligaments, femur, pelvis_body, hip_joint, mirror)
+        lig_set = _osim_ligaments(
+            osim, ligaments, femur, pelvis_body, hip_joint, mirror, ligament_slack
+        )
     loads = []
     for i_t, t in enumerate(times):
         coords = {c: float(v[i_t]) for c, v in q_frames.items()}
@@ -628,9 +633,17 @@ def _capacity(osim, muscles, curves, q_at, times, geometry, h: float, source):
     return rigid_tendon_capacity(muscles, curves, geometry.lengths_m, rates)
 
 
-def _osim_ligaments(osim, path, femur: str, pelvis_body: str, hip_joint, mirror):
-    """Ligament springs of a user file for an OpenSim model, zero strain at zero coordinates."""
-    from hipocp.muscles.ligaments import ZOU_SPRINGS, Ligament, LigamentSet, read_ligament_csv
+def _osim_ligaments(osim, path, femur: str, pelvis_body: str, hip_joint, mirror, slack: str):
+    """Ligament springs of a user file for an OpenSim model, slack lengths after ``slack``
+    from the pose with every coordinate at zero."""
+    from hipocp.muscles.ligaments import (
+        ZOU_SPRINGS,
+        Ligament,
+        LigamentSet,
+        read_ligament_csv,
+        slack_description,
+        slack_lengths_m,
+    )
 
     bundles = read_ligament_csv(path)
     unknown = sorted(set(bundles) - set(ZOU_SPRINGS))
@@ -638,6 +651,8 @@ def _osim_ligaments(osim, path, femur: str, pelvis_body: str, hip_joint, mirror)
         raise ValueError(
             f"{path}: no stiffness for ligament(s) {unknown}; known: {sorted(ZOU_SPRINGS)}"
         )
+    pose = "the OpenSim model (every coordinate zero)"
+    slack_description(slack, pose)
     poses = body_poses(osim, {c: 0.0 for c in osim.coordinates})
     r_b, o_b = poses[pelvis_body]
     r_p = r_b @ hip_joint.parent.rotation
@@ -646,14 +661,13 @@ def _osim_ligaments(osim, path, femur: str, pelvis_body: str, hip_joint, mirror)
     springs = []
     for name, (pelvis, femur_pts) in bundles.items():
         _, k = ZOU_SPRINGS[name]
+        neutral = np.array([mirror @ r_p.T @ (r_f @ x + o_f - hjc) for x in femur_pts])
+        lengths = slack_lengths_m(np.asarray(pelvis, dtype=float), neutral, slack)
         for i, (p, x) in enumerate(zip(pelvis, femur_pts, strict=True)):
-            s = mirror @ r_p.T @ (r_f @ x + o_f - hjc)
             springs.append(
-                Ligament(
-                    f"{name}_{i + 1}", name, tuple(p), tuple(x), k, float(np.linalg.norm(p - s))
-                )
+                Ligament(f"{name}_{i + 1}", name, tuple(p), tuple(x), k, float(lengths[i]))
             )
-    return LigamentSet(tuple(springs), slack_pose="zero strain with every coordinate at zero")
+    return LigamentSet(tuple(springs), slack_pose=slack_description(slack, pose))
 
 
 def _inertia_tensor(body) -> np.ndarray:

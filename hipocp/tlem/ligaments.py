@@ -11,7 +11,8 @@ the Y ligament), iliofemoral lateral -> ``iliofemoral_superior``, pubofemoral ->
 elements per ligament (2, 3, 3, 3 and 1) than the thesis's springs (8, 6, 6, 6 and 6); each
 TLEM element carries its share of the ligament's total stiffness (number of springs times the
 stiffness per spring, divided by TLEM's number of elements), so every ligament is as stiff in
-all as in the thesis. Slack lengths: zero strain at hipocp's neutral pose of the TLEM model.
+all as in the thesis. Slack lengths: as for every model
+(:func:`hipocp.muscles.ligaments.slack_at_pose`), from hipocp's neutral pose of the TLEM model.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ BUNDLE_OF = {
 }
 
 
-def tlem2_ligaments(listed, table, frames) -> LigamentSet:
+def tlem2_ligaments(listed, table, frames, *, slack: str = "gait_range") -> LigamentSet:
     """The hip ligaments of TLEM 2.0 in hipocp's frames, before any scaling.
 
     Parameters
@@ -42,6 +43,7 @@ def tlem2_ligaments(listed, table, frames) -> LigamentSet:
     listed, table : tables 2 and A4 as read by :mod:`hipocp.tlem.model` (their files are
         :data:`LIGAMENT_FILES`).
     frames : :func:`hipocp.tlem.model.tlem2_frames`.
+    slack : the slack-length assumption (:data:`hipocp.muscles.ligaments.SLACK_ASSUMPTIONS`).
 
     Raises
     ------
@@ -105,5 +107,5 @@ def tlem2_ligaments(listed, table, frames) -> LigamentSet:
     if not bundles:
         raise ValueError(f"{table.path.name}: no hip ligaments found")
     return slack_at_pose(
-        bundles, np.eye(3), springs=springs, pose="hipocp's neutral pose of the TLEM 2.0 model"
+        bundles, np.eye(3), springs=springs, pose="the TLEM 2.0 model", slack=slack
     )

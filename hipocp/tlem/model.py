@@ -443,14 +443,14 @@ def _cylinder_for(part: str) -> str | None:
 # --------------------------------------------------------------------------- model
 
 
-def _read_ligaments(folder: Path, frames: TlemFrames):
+def _read_ligaments(folder: Path, frames: TlemFrames, slack: str):
     listed = _read_table(folder, "ligaments", ["Ligament", "# elements"])
     lines = _read_table(
         folder,
         "ligament_lines",
         ["Ligament", "Ligament element", "Type of Point", "Segment", *XYZ],
     )
-    return tlem2_ligaments(listed, lines, frames)
+    return tlem2_ligaments(listed, lines, frames, slack=slack)
 
 
 def tlem2_frames(folder) -> TlemFrames:
@@ -468,6 +468,7 @@ def tlem2_model(
     height_m: float | None = None,
     body_mass_kg: float | None = None,
     ligaments: bool = True,
+    ligament_slack: str = "gait_range",
 ) -> Model:
     """The hip-crossing muscles, hip capsule ligaments and leg of TLEM 2.0 as a hipocp model.
 
@@ -481,6 +482,8 @@ def tlem2_model(
         height, masses with mass, PCSA with mass / height); wrapping cylinders scale with the
         lengths.
     ligaments : read the hip ligaments of tables 2 and A4 (:mod:`hipocp.tlem.ligaments`).
+    ligament_slack : their slack-length assumption
+        (:data:`hipocp.muscles.ligaments.SLACK_ASSUMPTIONS`).
 
     Returns
     -------
@@ -594,7 +597,7 @@ def tlem2_model(
         segments=_read_segments(inertia_t, frames),
         muscles=tuple(elements),
         foot_points_m=_read_foot_points(marks_t, frames),
-        ligaments=_read_ligaments(folder, frames) if ligaments else None,
+        ligaments=_read_ligaments(folder, frames, ligament_slack) if ligaments else None,
     )
     if height_m is None and body_mass_kg is None:
         return model
