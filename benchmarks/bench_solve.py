@@ -74,7 +74,7 @@ def main(argv=None):
                 )
     data = ROOT.parent / "shared" / "data"
     if data.is_dir():
-        from problems.opensim_tutorial import tutorial_problem
+        from hipocp.opensim.problem import tutorial_problem
 
         t0 = time.perf_counter()
         problem, _ = tutorial_problem(data, n_instants=151)

@@ -100,8 +100,8 @@ def hipocp_process_once(data: Path) -> dict:
 def hipocp_in_process(data_root: Path) -> dict:
     """Run in a fresh interpreter: imports first (untimed), then preparation and solve."""
     sys.path.insert(0, str(ROOT))
+    from hipocp.opensim.problem import tutorial_problem
     from hipocp.solve import build_nlp, solve
-    from problems.opensim_tutorial import tutorial_problem
 
     c0, t0 = time.process_time(), time.perf_counter()
     problem, _ = tutorial_problem(data_root, n_instants=N_FRAMES)

@@ -21,6 +21,7 @@ import argparse
 from pathlib import Path
 
 from hipocp import cli
+from hipocp.folders import output_folder
 from hipocp.muscles import hill
 from hipocp.muscles.walking import emg_walking, hill_vs_ideal, summary_lines
 
@@ -62,10 +63,21 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 def main(argv=None) -> dict:
     args = parse_args(argv)
+    if not args.default_trial and args.data_dir is None:
+        raise SystemExit("give --data-dir (the EMG walking trial) or --default-trial")
+    name = "hill_default" if args.default_trial else "hill_emg_walking"
+    out = args.out or ROOT / "results" / name
+    with output_folder(out) as fresh:  # checked now, swapped in for --out once complete
+        summary = _run(args, fresh)
+    print("\n".join(summary_lines(summary)))
+    print(f"results in {out} (summary.json)")
+    return summary
+
+
+def _run(args, out: Path) -> dict:
     progress = not args.no_progress
     if args.default_trial:
-        out = args.out or ROOT / "results" / "hill_default"
-        summary = hill_vs_ideal(
+        return hill_vs_ideal(
             out,
             n_instants=args.instants,
             curves=args.curves,
@@ -74,27 +86,20 @@ def main(argv=None) -> dict:
             progress=progress,
             figures=not args.no_figures,
         )
-    elif args.data_dir is None:
-        raise SystemExit("give --data-dir (the EMG walking trial) or --default-trial")
-    else:
-        out = args.out or ROOT / "results" / "hill_emg_walking"
-        summary = emg_walking(
-            args.data_dir,
-            out,
-            n_instants=args.instants,
-            curves=args.curves,
-            tendon=args.tendon,
-            mode=args.mode,
-            equilibrium=args.equilibrium,
-            weights=tuple(float(w) for w in args.weights.split(",") if w.strip()),
-            delay_s=args.delay,
-            lowpass_hz=args.lowpass,
-            progress=progress,
-            figures=not args.no_figures,
-        )
-    print("\n".join(summary_lines(summary)))
-    print(f"results in {out} (summary.json)")
-    return summary
+    return emg_walking(
+        args.data_dir,
+        out,
+        n_instants=args.instants,
+        curves=args.curves,
+        tendon=args.tendon,
+        mode=args.mode,
+        equilibrium=args.equilibrium,
+        weights=tuple(float(w) for w in args.weights.split(",") if w.strip()),
+        delay_s=args.delay,
+        lowpass_hz=args.lowpass,
+        progress=progress,
+        figures=not args.no_figures,
+    )
 
 
 if __name__ == "__main__":

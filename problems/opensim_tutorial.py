@@ -21,49 +21,19 @@ from pathlib import Path
 import numpy as np
 
 from hipocp import cli
+from hipocp.folders import output_folder
 from hipocp.generic.cartilage import generic_cartilage
 from hipocp.generic.ligaments import generic_ligaments
 from hipocp.io import write_results, write_summary
 from hipocp.muscles.ligaments import write_ligament_csv
-from hipocp.objectives import builtin_term
-from hipocp.opensim.stance import opensim_stance
+from hipocp.opensim.problem import TUTORIAL_TRIAL, tutorial_problem
 from hipocp.plots import save
-from hipocp.problem import Problem
 from hipocp.results import compare
 from hipocp.solve import solve
 from hipocp.studies.plots import plot_reaction_agreement
 from hipocp.studies.validation import reaction_agreement, read_reference_reaction
 
 ROOT = Path(__file__).resolve().parents[1]
-TRIAL = "opensim-gait2392"
-
-
-def tutorial_problem(data_dir: Path, *, n_instants=81, ligaments=None, **options):
-    """The tutorial's stance as a rigid hipocp problem (muscle capacity as OpenSim's static
-    optimisation uses it; ``options`` of :func:`opensim_stance`: ``equilibrium`` (``"leg"``),
-    ``inertia`` (on), ``passive_force`` (off, as OpenSim's); ``ligaments``: a ligament file)."""
-    options = {"equilibrium": "leg", "inertia": True} | options
-    d = Path(data_dir) / TRIAL
-    muscles, stance, info = opensim_stance(
-        d / "subject01_simbody_adjusted.osim",
-        d / "subject01_walk1_Kinematics.sto",
-        d / "foot_floor_loads.xml",
-        grf_path=d / "subject01_walk1_grf.mot",
-        n_instants=n_instants,
-        kinematics_cutoff_hz=None,  # the setup's lowpass_cutoff_frequency_for_coordinates = -1
-        ligaments=ligaments,
-        **options,
-    )
-    problem = Problem(
-        model=muscles,
-        trial=stance,
-        cartilage=None,
-        mode="rigid",
-        n_instants=n_instants,
-        terms=(builtin_term("activation_squared"),),
-        name=f"subject01_walk1_{options['equilibrium']}",
-    ).with_options(reserve_weight=1e6)
-    return problem, info
 
 
 def main(argv=None) -> dict:
@@ -74,10 +44,22 @@ def main(argv=None) -> dict:
     cli.add_no_figures(ap)
     cli.add_debug(ap)
     args = ap.parse_args(argv)
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    with output_folder(args.out) as out:  # checked now, swapped in for --out once complete
+        summary = _run(args, out)
+    for label, run in summary.items():
+        if isinstance(run, dict):
+            print(
+                f"{label}: {run['instants_solved']}/{run.get('n_instants', args.instants)} solved, "
+                f"RMS difference from OpenSim {run['rms_diff_bw']:.3f} BW "
+                f"({run['rms_diff_pct_of_peak']:.1f} % of its peak)"
+            )
+    print(f"results in {args.out} (summary.json)")
+    return summary
+
+
+def _run(args, out: Path) -> dict:
     ref_t, ref_f = read_reference_reaction(
-        args.data_dir / TRIAL / "reference" / "subject01_JointReaction_ReactionLoads.sto"
+        args.data_dir / TUTORIAL_TRIAL / "reference" / "subject01_JointReaction_ReactionLoads.sto"
     )
     capsule = write_ligament_csv(generic_ligaments(), out / "generic_ligaments.csv")
     summary, runs = {}, {}
@@ -130,14 +112,6 @@ def main(argv=None) -> dict:
         save(fig, out / "agreement.png")
     summary["stance_s"] = [info.start_s, info.end_s]
     write_summary(summary, out / "summary.json")
-    for label, run in summary.items():
-        if isinstance(run, dict):
-            print(
-                f"{label}: {run['instants_solved']}/{run.get('n_instants', args.instants)} solved, "
-                f"RMS difference from OpenSim {run['rms_diff_bw']:.3f} BW "
-                f"({run['rms_diff_pct_of_peak']:.1f} % of its peak)"
-            )
-    print(f"results in {out} (summary.json)")
     return summary
 
 

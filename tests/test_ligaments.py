@@ -279,7 +279,7 @@ def test_tlem2_ligament_on_a_wrong_segment_is_named(tlem_dir, tmp_path):
 @pytest.mark.slow
 def test_opensim_tutorial_with_a_ligament_file(shared_data, tmp_path):
     from hipocp.muscles.ligaments import write_ligament_csv
-    from problems.opensim_tutorial import tutorial_problem
+    from hipocp.opensim.problem import tutorial_problem
 
     path = write_ligament_csv(generic_ligaments(), tmp_path / "capsule.csv")
     # zero strain at neutral: the iliofemoral bands pull in the subject's 20 deg of extension

@@ -27,7 +27,7 @@ TRIAL = "opensim-gait2392"
 
 @pytest.fixture(scope="module")
 def tutorial(shared_data):
-    from problems.opensim_tutorial import tutorial_problem
+    from hipocp.opensim.problem import tutorial_problem
 
     return tutorial_problem(shared_data, n_instants=41)
 

@@ -16,5 +16,5 @@ are imported in one process).
 * :mod:`~hipocp.opensim.plates`: which force plate carries which foot, and an ExternalLoads
   file for a plate.
 * :mod:`~hipocp.opensim.problem`: an OpenSim trial as a hipocp problem (stance, cartilage,
-  objective).
+  objective), and OpenSim's gait tutorial set up as its static optimisation.
 """

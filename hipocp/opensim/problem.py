@@ -5,6 +5,8 @@
 generic cartilage (or a segmented one from a mesh file) unless the mode is rigid, one built-in
 objective term, and heavily penalised reserve moments (whole-leg equilibrium needs them where
 the model's muscles cannot balance a joint). :func:`stance_line` says which stance was taken.
+:func:`tutorial_problem` is OpenSim's own gait tutorial (gait2392 subject01 walk 1) set up as
+its static optimisation is, for ``problems/opensim_tutorial.py`` and the benchmarks.
 """
 
 from __future__ import annotations
@@ -69,6 +71,56 @@ def opensim_problem(
         terms=(builtin_term(objective),),
         name=Path(kinematics_path).stem,
     ).with_options(reserve_weight=reserve_weight)
+    return problem, info
+
+
+#: Folder of OpenSim's gait tutorial under the data folder.
+TUTORIAL_TRIAL = "opensim-gait2392"
+
+
+def tutorial_problem(data_dir, *, n_instants: int = 81, ligaments=None, **options):
+    """OpenSim's tutorial stance (gait2392 subject01 walk 1, right) as a rigid hipocp problem.
+
+    Muscle capacity as OpenSim's static optimisation uses it, the sum of squared activations,
+    the setup's unfiltered kinematics (its ``lowpass_cutoff_frequency_for_coordinates`` is -1)
+    and heavily penalised reserves.
+
+    Parameters
+    ----------
+    data_dir : the data folder holding :data:`TUTORIAL_TRIAL`.
+    n_instants : instants over the stance.
+    ligaments : a ligament file (:func:`hipocp.muscles.ligaments.write_ligament_csv`), or
+        ``None`` for none, as OpenSim's static optimisation has none.
+    **options : passed to :func:`hipocp.opensim.stance.opensim_stance`: ``equilibrium``
+        (``"leg"``), ``inertia`` (on), ``passive_force`` (off, as OpenSim's), ...
+
+    Returns
+    -------
+    The problem and the stance's :class:`~hipocp.opensim.stance.StanceInfo`.
+    """
+    from hipocp.opensim.stance import opensim_stance
+
+    options = {"equilibrium": "leg", "inertia": True} | options
+    d = Path(data_dir) / TUTORIAL_TRIAL
+    muscles, stance, info = opensim_stance(
+        d / "subject01_simbody_adjusted.osim",
+        d / "subject01_walk1_Kinematics.sto",
+        d / "foot_floor_loads.xml",
+        grf_path=d / "subject01_walk1_grf.mot",
+        n_instants=n_instants,
+        kinematics_cutoff_hz=None,
+        ligaments=ligaments,
+        **options,
+    )
+    problem = Problem(
+        model=muscles,
+        trial=stance,
+        cartilage=None,
+        mode="rigid",
+        n_instants=n_instants,
+        terms=(builtin_term("activation_squared"),),
+        name=f"subject01_walk1_{options['equilibrium']}",
+    ).with_options(reserve_weight=1e6)
     return problem, info
 
 
