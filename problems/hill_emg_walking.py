@@ -7,7 +7,7 @@ EMG trial (a folder with ``ScaledModel.osim``, ``IK_gait.mot``, ``GRF_gait.mot``
 ``EMG_gait.mot``, no ExternalLoads file): the right foot's plate is inferred from the centre
 of pressure and an ExternalLoads file applying it to ``calcn_r`` is written to the output
 folder; the right stance is solved with ideal muscles, with Hill-type muscles and activation
-dynamics, and with an EMG tracking term per ``--weights`` (:func:`hipocp.muscles.walking.
+dynamics, and with an EMG tracking term per ``--weights`` (:func:`hipocp.muscles.tracking.
 emg_walking`). Default trial: ideal against Hill-type muscles, rigid and compliant tendon,
 without and with activation dynamics (:func:`hipocp.muscles.walking.hill_vs_ideal`).
 
@@ -23,7 +23,8 @@ from pathlib import Path
 from hipocp import cli
 from hipocp.folders import output_folder
 from hipocp.muscles import hill
-from hipocp.muscles.walking import emg_walking, hill_vs_ideal, summary_lines
+from hipocp.muscles.tracking import emg_walking
+from hipocp.muscles.walking import hill_vs_ideal, summary_lines
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,5 +1,5 @@
-"""Hill-type muscles on walking stances (hipocp.muscles.walking), the plate inference and
-ExternalLoads writer (hipocp.opensim.plates), and the thin problem script."""
+"""Hill-type muscles on walking stances (hipocp.muscles.walking, hipocp.muscles.tracking), the
+plate inference and ExternalLoads writer (hipocp.opensim.plates), and the thin problem script."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from hipocp.muscles.measures import hcf_change, major_muscles, smoothness
-from hipocp.muscles.walking import emg_walking, hill_vs_ideal, summary_lines
+from hipocp.muscles.tracking import emg_walking
+from hipocp.muscles.walking import hill_vs_ideal, summary_lines
 from hipocp.opensim.files import read_external_loads
 from hipocp.opensim.plates import foot_plates, write_external_loads
 from hipocp.problem import default_problem

@@ -1,6 +1,6 @@
 """Measures of a Hill-type solve against another: HCF and muscle changes, instants at a bound,
 smoothness of the activations, equilibrium, and the tables :mod:`hipocp.muscles.walking`
-writes beside the results."""
+and :mod:`hipocp.muscles.tracking` write beside the results."""
 
 from __future__ import annotations
 
