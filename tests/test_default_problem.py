@@ -236,8 +236,10 @@ def test_gluteus_medius_carries_single_support(coupled):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="rectus femoris, a hip flexor and abductor, peaks at about 430 N at 68 % of stance "
-    "against a gluteus medius peak of about 830 N (ratio 0.52); see docs/whole_leg.md",
+    reason="rectus femoris, a hip flexor and abductor, peaks in late stance at a little more "
+    "than half the gluteus medius peak on the default problem; its numbers and the uncertain "
+    "late-stance hip flexor moment behind them: docs/whole_leg.md, 'Recruitment that can be "
+    "checked'",
 )
 def test_rectus_femoris_peak_at_most_half_the_gluteus_medius_peak(coupled):
     gm = sum(coupled.force(g) for g in GLUTEUS_MEDIUS)
