@@ -277,12 +277,21 @@ def path_geometry(
     for i, name in enumerate(muscles):
         path = MusclePath(model, name, bodies)
         x, active = path.points(q_r, poses)
-        nodes = path.solve(x, active, frames, as_opensim=False)
-        lengths[:, i] = nodes.length()
+        if as_opensim and len(path.wraps) > 1:
+            # both paths in one call: the consistent one in the first f rows, OpenSim's after
+            both = path.solve(
+                np.concatenate([x, x]),
+                np.concatenate([active, active]),
+                {w.name: tuple(np.concatenate([v, v]) for v in frames[w.name]) for w in path.wraps},
+                as_opensim=np.arange(2 * f) >= f,
+            )
+            nodes = both.rows(np.arange(f))
+            lengths[:, i] = both.rows(np.arange(f, 2 * f)).length()
+        else:
+            nodes = path.solve(x, active, frames, as_opensim=False)
+            lengths[:, i] = nodes.length()
         for k, motion in enumerate(motions):
             arms[:, i, k] = -_length_rate(path, nodes, motion, q_r)
-        if as_opensim and len(path.wraps) > 1:
-            lengths[:, i] = path.solve(x, active, frames, as_opensim=True).length()
         nodes_out[name] = nodes
         if warn_inside and path.wraps:
             _warn_inside(model, path, nodes, frames, f)

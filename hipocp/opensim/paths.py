@@ -99,16 +99,16 @@ class Nodes:
         return (self.x, self.xs, self.body, self.wrap, self.point, self.arc, self.n)
 
     def take(self, order: np.ndarray) -> Nodes:
-        def t(a):
-            return np.take_along_axis(a, order, axis=1)
-
+        """The nodes reordered in each row: node ``order[b, j]`` of row ``b`` becomes its
+        ``j``-th."""
+        rows = np.arange(order.shape[0])[:, None]
         return Nodes(
-            np.take_along_axis(self.x, order[..., None], axis=1),
-            np.take_along_axis(self.xs, order[..., None], axis=1),
-            t(self.body),
-            t(self.wrap),
-            t(self.point),
-            t(self.arc),
+            self.x[rows, order],
+            self.xs[rows, order],
+            self.body[rows, order],
+            self.wrap[rows, order],
+            self.point[rows, order],
+            self.arc[rows, order],
             self.n,
         )
 
@@ -314,10 +314,10 @@ class MusclePath:
             for _ in self.wraps
         ]
 
-    def _step(self, new, k, rows, chosen, sigma, frame, stores, done, as_opensim):
+    def _step(self, new, k, rows, chosen, sigma, frame, stores, as_opensim):
         cand, put, x1, x2 = self.place(new, k, chosen, sigma, frame, stores[k])
-        if as_opensim:
-            fresh = rows & put & ~done & ~stores[k][0]
+        if as_opensim.any():
+            fresh = rows & put & ~stores[k][0] & as_opensim
             stores[k] = (
                 stores[k][0] | fresh,
                 np.where(fresh[:, None], x1, stores[k][1]),
@@ -325,27 +325,34 @@ class MusclePath:
             )
         return cand.select(rows, new)
 
-    def solve(self, x, active, frames, *, as_opensim: bool) -> Nodes:
+    def solve(self, x, active, frames, *, as_opensim: bool | np.ndarray) -> Nodes:
         """The wrapped path in every row, OpenSim's passes (see the module notes).
 
-        ``x`` (B, P, 3) path points in ground, ``active`` (B, P). A pass runs only on the rows
-        whose length has not yet settled."""
+        ``x`` (B, P, 3) path points in ground, ``active`` (B, P), ``frames``: wrap object name
+        -> (rotations (B, 3, 3), origins (B, 3)); ``as_opensim``: for all rows or per row (B,)
+        (see :func:`~hipocp.opensim.geometry.path_geometry`), so that both kinds of path are
+        found in one call. A pass runs only on the rows whose length has not yet settled."""
         nodes = self.initial(x, active)
         n_w = len(self.wraps)
         if n_w == 0:
             return nodes
         b = nodes.n.shape[0]
+        as_opensim = np.broadcast_to(np.asarray(as_opensim, dtype=bool), (b,))
         stores = self._stores(b, x.dtype)
         order = np.tile(np.arange(n_w), (b, 1))
         done = np.zeros(b, dtype=bool)
         last = np.full(b, np.inf)
         for kk in range(1 if n_w < 2 else MAX_PASSES):
-            idx = np.flatnonzero(~done)
-            sub = nodes.rows(idx)
-            sub_active = active[idx]
-            sub_stores = [tuple(v[idx] for v in st) for st in stores]
-            sub_frames = [tuple(v[idx] for v in frames[w.name]) for w in self.wraps]
-            fresh = np.zeros(idx.size, dtype=bool)
+            every = not done.any()  # all rows: no copies in and out
+            idx = np.arange(b) if every else np.flatnonzero(~done)
+            sub = nodes if every else nodes.rows(idx)
+            sub_active = active if every else active[idx]
+            sub_stores = stores if every else [tuple(v[idx] for v in st) for st in stores]
+            sub_frames = [
+                frames[w.name] if every else tuple(v[idx] for v in frames[w.name])
+                for w in self.wraps
+            ]
+            sub_opensim = as_opensim if every else as_opensim[idx]
             results = np.zeros((idx.size, n_w), int)
             for i in range(n_w):
                 for k in range(n_w):
@@ -354,13 +361,16 @@ class MusclePath:
                         continue
                     chosen, sigma, res = self.decide(sub, k, sub_active, sub_frames[k])
                     sub = self._step(
-                        sub, k, rows, chosen, sigma, sub_frames[k], sub_stores, fresh, as_opensim
+                        sub, k, rows, chosen, sigma, sub_frames[k], sub_stores, sub_opensim
                     )
                     results[:, i] = np.where(rows, res, results[:, i])
-            nodes = nodes.put(idx, sub)
-            for st, ss in zip(stores, sub_stores, strict=True):
-                for whole, part in zip(st, ss, strict=True):
-                    whole[idx] = part
+            if every:
+                nodes, stores = sub, sub_stores
+            else:
+                nodes = nodes.put(idx, sub)
+                for st, ss in zip(stores, sub_stores, strict=True):
+                    for whole, part in zip(st, ss, strict=True):
+                        whole[idx] = part
             length = nodes.length()
             done |= np.abs(length - last) < CONVERGED_M
             last = length

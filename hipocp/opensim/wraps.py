@@ -155,12 +155,15 @@ def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
     code = code.reshape(-1)
     sel = np.flatnonzero(code > 0)
     sa, sb = a.reshape(-1, 3)[sel], b.reshape(-1, 3)[sel]
-    if obj.quadrant == "all":  # the shorter way round
-        longer = [helical_wrap(sa, sb, r, sg)[3] for sg in (1.0, -1.0)]
-        sig = np.where(np.real(longer[0]) <= np.real(longer[1]), 1.0, -1.0)
+    if obj.quadrant == "all":  # the shorter way round (the one of the two ways computed)
+        ccw, cw = helical_wrap(sa, sb, r, 1.0), helical_wrap(sa, sb, r, -1.0)
+        first = np.real(ccw[3]) <= np.real(cw[3])
+        sig = np.where(first, 1.0, -1.0)
+        t_1, t_2 = (np.where(first[:, None], u, v) for u, v in zip(ccw[:2], cw[:2], strict=True))
+        arc_s = np.where(first, ccw[2], cw[2])
     else:
         sig = _constrained_direction(np.real(sa), np.real(sb), r, axis, sign)
-    t_1, t_2, arc_s, _ = helical_wrap(sa, sb, r, sig)
+        t_1, t_2, arc_s, _ = helical_wrap(sa, sb, r, sig)
     beyond = (np.abs(np.real(t_1[:, 2])) > half) & (np.abs(np.real(t_2[:, 2])) > half)
     code[sel[beyond]] = NO_WRAP
     sigma = np.ones(code.shape)
