@@ -407,21 +407,31 @@ def _length_rate(path: MusclePath, nodes: Nodes, motion: CoordinateMotion, q) ->
     second order), as OpenSim's MomentArmSolver computes it with a unit tension.
     """
     x = nodes.x
+    # joints that split the path's bodies (else the whole path moves rigidly, or not at all:
+    # no length change) and moving path points that follow the coordinate
+    terms = [t for t in motion.terms if 0 < t[0][path.body_set].sum() < path.body_set.size]
+    movers = [
+        (j, pt)
+        for j, pt in enumerate(path.muscle.path)
+        if isinstance(pt, MovingPathPoint)
+        and any(
+            fn is not None and c in motion.rates
+            for fn, c in zip(pt.functions, pt.coordinates, strict=True)
+        )
+    ]
+    if not terms and not movers:
+        return np.zeros(x.shape[0])
     vel = np.zeros_like(x)
     in_use = np.arange(x.shape[1])[None, :] < nodes.n[:, None]
     moving = False
-    for downstream, omega, centre, drift in motion.terms:
-        if downstream[path.body_set].all() or not downstream[path.body_set].any():
-            continue  # the whole path moves rigidly (or not at all): no length change
+    for downstream, omega, centre, drift in terms:
         on = downstream[nodes.body] & in_use
         # rows where the joint splits the path; elsewhere the motion is rigid, exactly no rate
         split = on.any(axis=1) & (~on & in_use).any(axis=1)
         v = np.cross(omega[:, None, :], x - centre[:, None, :]) + drift[:, None, :]
         vel = vel + np.where((on & split[:, None])[..., None], v, 0.0)
         moving = True
-    for j, pt in enumerate(path.muscle.path):
-        if not isinstance(pt, MovingPathPoint):
-            continue
+    for j, pt in movers:
         d_local = np.zeros((x.shape[0], 3))
         for axis, (fn, c) in enumerate(zip(pt.functions, pt.coordinates, strict=True)):
             if fn is not None and c in motion.rates:

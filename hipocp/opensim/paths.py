@@ -274,10 +274,10 @@ class MusclePath:
         j_w = np.argmin(np.where(wrapped, change, np.inf), axis=1)
         chosen = np.where(any_m, np.argmax(mandatory, axis=1), np.where(wrapped.any(1), j_w, -1))
         last_tried = (self.n_max - 2) - np.argmax(eligible[:, ::-1], axis=1)
-        tried = np.take_along_axis(code, last_tried[:, None], axis=1)[:, 0]
+        every = np.arange(b)
+        tried = code[every, last_tried]
         result = np.where(any_m, MANDATORY, np.where(eligible.any(axis=1), tried, NO_WRAP))
-        pick = np.maximum(chosen, 0)[:, None]
-        return chosen, np.take_along_axis(sigma, pick, axis=1)[:, 0], result
+        return chosen, sigma[every, np.maximum(chosen, 0)], result
 
     def place(self, nodes: Nodes, k: int, chosen, sigma, frame, earlier):
         """Wrap ``k``'s tangent points on segment ``chosen`` (see :meth:`decide`), winding
@@ -289,9 +289,8 @@ class MusclePath:
         obj = self.wraps[k]
         nodes = _remove(nodes, k)
         put = chosen >= 0
-        pick = np.maximum(chosen, 0)[:, None, None]
-        a = np.take_along_axis(nodes.x, pick, axis=1)[:, 0]
-        c = np.take_along_axis(nodes.x, pick + 1, axis=1)[:, 0]
+        every, pick = np.arange(chosen.shape[0]), np.maximum(chosen, 0)
+        a, c = nodes.x[every, pick], nodes.x[every, pick + 1]
         rot, origin = frame
         local_a = _unrotate(rot, a - origin)
         local_c = _unrotate(rot, c - origin)
