@@ -110,13 +110,40 @@ def joint_axes(pose: LegPose) -> dict[str, tuple[np.ndarray, np.ndarray, tuple[s
     }
 
 
+_LAYOUTS: dict[tuple[int, ...], tuple] = {}
+
+
+def _path_layout(elements) -> tuple:
+    """Every element's path points stacked once: coordinates, segment of each, the consecutive
+    pairs within one element and the element of each pair (cached per tuple of elements)."""
+    key = tuple(id(m) for m in elements)
+    hit = _LAYOUTS.get(key)
+    if hit is not None:
+        return hit[1]
+    xyz, segment, owner = [], [], []
+    for j, m in enumerate(elements):
+        for p in m.path:
+            xyz.append(p.xyz_m)
+            segment.append(p.segment)
+            owner.append(j)
+    xyz, segment, owner = np.asarray(xyz, dtype=float), np.asarray(segment), np.asarray(owner)
+    pairs = np.flatnonzero(owner[1:] == owner[:-1])
+    groups = tuple((s, np.flatnonzero(segment == s)) for s in np.unique(segment))
+    layout = (xyz, groups, pairs, owner[pairs], len(elements))
+    if len(_LAYOUTS) > 32:
+        _LAYOUTS.clear()
+    _LAYOUTS[key] = (tuple(elements), layout)  # the elements kept alive: their ids stay theirs
+    return layout
+
+
 def path_lengths(elements, pose: LegPose) -> np.ndarray:
     """Polyline length (m) of every element's path at a pose (no wrapping)."""
-    out = np.empty(len(elements))
-    for j, m in enumerate(elements):
-        pts = np.array([pose.to_pelvis(p.segment, p.xyz_m) for p in m.path])
-        out[j] = np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()
-    return out
+    xyz, groups, pairs, owner, n = _path_layout(elements)
+    pts = np.empty_like(xyz)
+    for s, idx in groups:
+        pts[idx] = xyz[idx] @ pose.rotation[s].T + pose.origin_m[s]
+    seg = np.linalg.norm(pts[pairs + 1] - pts[pairs], axis=1)
+    return np.bincount(owner, weights=seg, minlength=n)
 
 
 def leg_moment_arms(
