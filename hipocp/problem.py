@@ -84,6 +84,15 @@ class Problem:
             ),
         )
 
+    def prepared(self) -> Problem:
+        """The problem with its stance expressed instant by instant once
+        (:meth:`stance_loads`): solving it again in another mode, or with other ligament slack
+        lengths or objectives, then reuses the muscle geometry, moment arms and inertial loads
+        of its instants instead of recomputing them."""
+        if isinstance(self.trial, StanceLoads):
+            return self
+        return replace(self, trial=self.stance_loads())
+
     def with_mode(self, mode: str) -> Problem:
         return replace(self, mode=mode)
 

@@ -71,6 +71,7 @@ def main(argv=None) -> dict:
         problem = problem.with_cartilage(replace(problem.cartilage, law=args.law))
     problem = problem.with_objective(builtin_term(args.objective))
     t0 = time.perf_counter()
+    problem = problem.prepared()  # the stance's loads once, for all the solves below
     with output_folder(args.out) as fresh:  # swapped in for --out once complete
         coupled = solve(problem, progress=not args.no_progress)
         uncoupled = solve(problem.with_mode("uncoupled"), progress=not args.no_progress)

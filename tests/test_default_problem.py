@@ -298,3 +298,39 @@ def test_net_joint_moments_and_hip_moment_shares_are_reported(coupled):
     assert np.all(shares["abduction"][mid][:, gm].sum(axis=1) > 40.0)
     total = np.nansum(shares["abduction"][mid], axis=1)
     np.testing.assert_allclose(total, 100.0, rtol=1e-9)
+
+
+def test_path_lengths_are_the_polylines_through_the_posed_points():
+    """The stacked evaluation equals the length summed segment by segment, point by point."""
+    from hipocp.equilibrium import path_lengths
+    from hipocp.model import leg_pose
+
+    model = default_problem(n_instants=14).model
+    pose = leg_pose(model, np.array([0.4, -0.1, 0.2]), 0.7, -0.2)
+    expected = []
+    for m in model.all_muscles:
+        pts = [
+            pose.rotation[p.segment] @ np.array(p.xyz_m) + pose.origin_m[p.segment] for p in m.path
+        ]
+        expected.append(sum(np.linalg.norm(b - a) for a, b in zip(pts[:-1], pts[1:], strict=True)))
+    lengths = path_lengths(model.all_muscles, pose)
+    assert lengths.shape == (len(model.all_muscles),)
+    np.testing.assert_allclose(lengths, expected, rtol=0, atol=1e-15)
+    assert path_lengths(model.all_muscles[:3], pose) == pytest.approx(expected[:3], abs=1e-15)
+
+
+def test_prepared_problem_carries_the_same_loads_of_every_instant():
+    """``prepared()`` computes the stance's loads once; another mode keeps them."""
+    from hipocp.trial import StanceLoads
+
+    problem = default_problem(n_instants=14)
+    prepared = problem.prepared()
+    assert isinstance(prepared.trial, StanceLoads) and prepared.prepared() is prepared
+    assert prepared.with_mode("uncoupled").stance_loads() is prepared.trial
+    fresh = problem.stance_loads()
+    assert prepared.trial.name == fresh.name and prepared.trial.source == fresh.source
+    np.testing.assert_array_equal(prepared.trial.time_s, fresh.time_s)
+    for a, b in zip(prepared.trial.loads, fresh.loads, strict=True):
+        for name, value in vars(a).items():
+            if value is not None:
+                np.testing.assert_array_equal(value, getattr(b, name), err_msg=name)
