@@ -73,9 +73,10 @@ def main(argv=None) -> dict:
     t0 = time.perf_counter()
     problem = problem.prepared()  # the stance's loads once, for all the solves below
     with output_folder(args.out) as fresh:  # swapped in for --out once complete
-        coupled = solve(problem, progress=not args.no_progress)
+        starts = {}  # every coupled instant's solution, to start the slack-length runs from
+        coupled = solve(problem, progress=not args.no_progress, starts=starts)
         uncoupled = solve(problem.with_mode("uncoupled"), progress=not args.no_progress)
-        extra = {"ligament_slack_sensitivity": slack_sensitivity(problem, coupled)}
+        extra = {"ligament_slack_sensitivity": slack_sensitivity(problem, coupled, starts=starts)}
         summary = write_pair(
             coupled, uncoupled, problem, fresh, figures=not args.no_figures, extra=extra
         )

@@ -308,3 +308,28 @@ def test_opensim_tutorial_with_a_ligament_file(shared_data, tmp_path):
             "zona_orbicularis,femur,0,-0.05,0\n"
         )
         tutorial_problem(shared_data, n_instants=5, ligaments=bad)
+
+
+def test_slack_sensitivity_started_from_the_reference_gives_the_same_numbers():
+    """Starting each slack-length run from the reference's instants changes the iterations,
+    not the answer (to the solver's tolerance); the reference's points are left untouched."""
+    from hipocp.problem import default_problem
+    from hipocp.studies.ligaments import slack_sensitivity
+
+    problem = default_problem(n_instants=14, ligament_slack="neutral").prepared()
+    starts = {}
+    reference = solve(problem, progress=False, starts=starts)
+    assert sorted(starts) == list(range(14))
+    kept = dict(starts)
+    cold = slack_sensitivity(problem, reference)
+    warm = slack_sensitivity(problem, reference, starts=starts)
+    assert starts == kept
+    assert cold.keys() == warm.keys() == {"slack_factor_0.97", "slack_factor_1.03"}
+    for key, a in cold.items():
+        b = warm[key]
+        assert a["instants_solved"] == b["instants_solved"] == 14
+        assert a["max_ligament_force_n"] > 10  # the ligaments carry load: the runs differ
+        assert b["max_ligament_force_n"] == pytest.approx(a["max_ligament_force_n"], abs=1e-3)
+        assert b["peak_hcf_bw"] == pytest.approx(a["peak_hcf_bw"], abs=1e-6)
+        for name in ("peak_hcf_change_pct", "hcf_max_diff_pct"):
+            assert b[name] == pytest.approx(a[name], abs=1e-4), name

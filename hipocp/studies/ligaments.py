@@ -23,20 +23,31 @@ def with_ligament_slack(problem: Problem, factor: float) -> Problem:
 
 
 def slack_sensitivity(
-    problem: Problem, reference: Results, *, factors=(0.97, 1.03), progress: bool = False
+    problem: Problem,
+    reference: Results,
+    *,
+    factors=(0.97, 1.03),
+    progress: bool = False,
+    starts: dict | None = None,
 ) -> dict:
     """Peak HCF and peak ligament force with the slack lengths scaled by each factor.
 
     Returns ``{"slack_factor_<f>": {...}}`` with the peak HCF (BW), its change from
     ``reference`` (% of the reference peak), the largest HCF difference over stance (% of the
     reference peak), the largest ligament (bundle) force (N) and whether every instant solved.
+
+    ``starts``, when given, holds the reference's primal-dual point of every instant (the
+    ``starts`` dict its :func:`~hipocp.solve.solve` filled): each factor's instant ``k`` then
+    starts from the reference's instant ``k`` (a copy; the solution is the same to the solver's
+    tolerance, in fewer iterations).
     """
     from hipocp.solve import solve
 
     ref_peak = reference.hcf_magnitude_n.max()
     out = {}
     for f in factors:
-        res = solve(with_ligament_slack(problem, f), progress=progress)
+        first = None if starts is None else dict(starts)
+        res = solve(with_ligament_slack(problem, f), progress=progress, starts=first)
         bundles = res.ligament_bundle_forces_n()
         out[f"slack_factor_{f:g}"] = {
             "peak_hcf_bw": float(res.hcf_magnitude_n.max() / res.body_weight_n),
