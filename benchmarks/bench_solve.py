@@ -13,7 +13,6 @@ static optimisation) is timed too. Run::
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
@@ -24,7 +23,6 @@ from hipocp.problem import default_problem
 from hipocp.solve import build_nlp, solve
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # for problems/
 
 
 def run(problem):

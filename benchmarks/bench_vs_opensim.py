@@ -99,7 +99,6 @@ def hipocp_process_once(data: Path) -> dict:
 
 def hipocp_in_process(data_root: Path) -> dict:
     """Run in a fresh interpreter: imports first (untimed), then preparation and solve."""
-    sys.path.insert(0, str(ROOT))
     from hipocp.opensim.problem import tutorial_problem
     from hipocp.solve import build_nlp, solve
 
