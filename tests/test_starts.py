@@ -45,3 +45,23 @@ def test_solve_cached_reuses_starts_on_request():
     assert reused.solved.all() and fresh.solved.all()
     assert sum(r.iterations for r in reused.records) < sum(r.iterations for r in fresh.records)
     np.testing.assert_allclose(reused.translation_m, fresh.translation_m, atol=1e-8)
+
+
+def test_cached_stance_keeps_the_inertial_loads():
+    """A study worker's cached stance is the problem's own stance, inertia included: with and
+    without inertia the cached loads differ, each equal to :meth:`Problem.stance_loads`."""
+    from dataclasses import replace
+
+    from hipocp.studies.engine import cached_stance
+
+    base = default_problem(n_instants=6)
+    assert base.inertia
+    quasi_static = replace(base, inertia=False)
+    for problem in (base, quasi_static):
+        cached, own = cached_stance(problem).trial, problem.stance_loads()
+        for a, b in zip(cached.loads, own.loads, strict=True):
+            for name, value in vars(a).items():
+                if value is not None:
+                    np.testing.assert_array_equal(value, getattr(b, name), err_msg=name)
+    assert all(x.inertial_force_n is not None for x in cached_stance(base).trial.loads)
+    assert all(x.inertial_force_n is None for x in cached_stance(quasi_static).trial.loads)

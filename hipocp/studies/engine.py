@@ -152,23 +152,14 @@ def cached_stance(problem: Problem) -> Problem:
     """
     import cloudpickle
 
-    from hipocp.trial import StanceLoads, instant_loads
+    from hipocp.trial import StanceLoads
 
     if isinstance(problem.trial, StanceLoads):
         return problem
-    blob = cloudpickle.dumps((problem.model, problem.trial, problem.n_instants), protocol=5)
-
-    def make():
-        trial = problem.trial.resampled(problem.n_instants)
-        return StanceLoads(
-            name=trial.name,
-            source=trial.source,
-            body_mass_kg=trial.body_mass_kg,
-            time_s=trial.time_s,
-            loads=tuple(instant_loads(problem.model, trial, k) for k in range(problem.n_instants)),
-        )
-
-    stance = _lru(_STATE.stances, hashlib.sha256(blob).hexdigest()[:16], make)
+    blob = cloudpickle.dumps(
+        (problem.model, problem.trial, problem.n_instants, problem.inertia), protocol=5
+    )
+    stance = _lru(_STATE.stances, hashlib.sha256(blob).hexdigest()[:16], problem.stance_loads)
     return replace(problem, trial=stance)
 
 
