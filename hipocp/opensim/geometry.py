@@ -273,23 +273,41 @@ def path_geometry(
     motions = [coordinate_motion(model, q_r, poses, c, bodies) for c in coordinates]
     lengths = np.empty((f, len(muscles)))
     arms = np.zeros((f, len(muscles), len(coordinates)))
+    paths = [MusclePath(model, name, bodies) for name in muscles]
+    points = [path.points(q_r, poses) for path in paths]
+    layouts: dict[tuple, list[int]] = {}
+    for i, path in enumerate(paths):
+        layouts.setdefault(path.layout(), []).append(i)
+    solved = {}
+    for members in layouts.values():
+        # one solve for the muscles of one layout, each in f rows; with two or more wraps (and
+        # as_opensim) another f rows each for OpenSim's lengths
+        double = as_opensim and len(paths[members[0]].wraps) > 1
+        blocks = [i for i in members for _ in range(2 if double else 1)]
+        group = paths[members[0]]
+        if len(members) > 1:
+            group = MusclePath.stack([paths[i] for i in members], [f * (1 + double)] * len(members))
+        names = [w.name for w in group.wraps]
+        both = group.solve(
+            np.concatenate([points[i][0] for i in blocks]),
+            np.concatenate([points[i][1] for i in blocks]),
+            {
+                name: tuple(
+                    np.concatenate([frames[paths[i].wraps[k].name][j] for i in blocks])
+                    for j in range(2)
+                )
+                for k, name in enumerate(names)
+            },
+            as_opensim=np.tile(np.arange((1 + double) * f) >= f, len(members)),
+        )
+        for n, i in enumerate(members):
+            start = n * (1 + double) * f
+            nodes = both.rows(np.arange(start, start + f))
+            shown = both.rows(np.arange(start + f, start + 2 * f)) if double else nodes
+            solved[i] = nodes, shown.length()
     nodes_out = {}
-    for i, name in enumerate(muscles):
-        path = MusclePath(model, name, bodies)
-        x, active = path.points(q_r, poses)
-        if as_opensim and len(path.wraps) > 1:
-            # both paths in one call: the consistent one in the first f rows, OpenSim's after
-            both = path.solve(
-                np.concatenate([x, x]),
-                np.concatenate([active, active]),
-                {w.name: tuple(np.concatenate([v, v]) for v in frames[w.name]) for w in path.wraps},
-                as_opensim=np.arange(2 * f) >= f,
-            )
-            nodes = both.rows(np.arange(f))
-            lengths[:, i] = both.rows(np.arange(f, 2 * f)).length()
-        else:
-            nodes = path.solve(x, active, frames, as_opensim=False)
-            lengths[:, i] = nodes.length()
+    for i, (name, path) in enumerate(zip(muscles, paths, strict=True)):
+        nodes, lengths[:, i] = solved[i]
         for k, motion in enumerate(motions):
             arms[:, i, k] = -_length_rate(path, nodes, motion, q_r)
         nodes_out[name] = nodes

@@ -186,6 +186,50 @@ class MusclePath:
                 {bodies.index(p.body) for p in m.path} | {bodies.index(w.body) for w in self.wraps}
             )
         )
+        # per path point and per wrap; (B, ...) arrays per row in a stack (see :meth:`stack`)
+        self.body_of = np.array([bodies.index(p.body) for p in m.path])
+        self.wrap_body = [bodies.index(w.body) for w in self.wraps]
+        self.shape_args = [{} for _ in self.wraps]
+        self.far = [4.0 * max(max(v) for v in w.dimensions.values()) for w in self.wraps]
+
+    def layout(self) -> tuple:
+        """What paths must share to be solved as one stack (:meth:`stack`): the number of path
+        points and, per wrap, its kind, quadrant, method, range and activity; only cylinders
+        (a path with another kind of wrap is its own layout)."""
+        if any(w.kind != "WrapCylinder" for w in self.wraps):
+            return ("alone", self.muscle.name)
+        wraps = tuple(
+            (w.kind, w.quadrant, method, r, w.active)
+            for w, method, r in zip(self.wraps, self.methods, self.ranges, strict=True)
+        )
+        return (len(self.muscle.path), wraps)
+
+    @classmethod
+    def stack(cls, paths: list[MusclePath], rows: list[int]) -> MusclePath:
+        """One path over the rows of several paths of one :meth:`layout`, ``rows[i]`` rows of
+        ``paths[i]`` after those of the paths before: bodies, wrap bodies, cylinder radii and
+        lengths per row. Its :meth:`solve` takes the rows' points, activity and wrap frames
+        stacked alike, the frames under the names of ``paths[0]``'s wraps."""
+        if len({p.layout() for p in paths}) != 1:
+            raise ValueError("paths of different layouts cannot be stacked")
+        out = object.__new__(cls)
+        out.__dict__.update(paths[0].__dict__)
+        per_row = lambda v: np.concatenate(  # noqa: E731
+            [np.broadcast_to(x, (n, *np.shape(x))) for x, n in zip(v, rows, strict=True)]
+        )
+        out.body_of = per_row([p.body_of for p in paths])
+        out.wrap_body = [
+            per_row([p.wrap_body[k] for p in paths])[:, None] for k in range(len(out.wraps))
+        ]
+        out.shape_args = [
+            {
+                key: per_row([float(p.wraps[k].dimensions[key][0]) for p in paths])
+                for key in ("radius", "length")
+            }
+            for k in range(len(out.wraps))
+        ]
+        out.far = [max(p.far[k] for p in paths) for k in range(len(out.wraps))]
+        return out
 
     def points(self, q, poses) -> tuple[np.ndarray, np.ndarray]:
         """Path points in ground (B, P, 3) and whether each is active (B, P)."""
@@ -221,8 +265,11 @@ class MusclePath:
             [np.take_along_axis(x, order[..., None], axis=1), np.zeros((b, pad, 3), x.dtype)], 1
         )
         point = np.concatenate([order, -np.ones((b, pad), int)], 1)
-        body_of = np.array([self.bodies.index(p.body) for p in self.muscle.path])
-        body = np.concatenate([body_of[order], -np.ones((b, pad), int)], 1)
+        if self.body_of.ndim == 1:
+            body_of = self.body_of[order]
+        else:
+            body_of = self.body_of[np.arange(b)[:, None], order]
+        body = np.concatenate([body_of, -np.ones((b, pad), int)], 1)
         return Nodes(
             xx,
             xx,
@@ -253,7 +300,9 @@ class MusclePath:
         a, c = nodes.x[:, :-1], nodes.x[:, 1:]
         local_a = _unrotate(rot, a - origin[:, None, :])
         local_c = _unrotate(rot, c - origin[:, None, :])
-        code, sigma, t1, t2, arc = wrap_segments(obj, local_a, local_c, method=self.methods[k])
+        code, sigma, t1, t2, arc = wrap_segments(
+            obj, local_a, local_c, method=self.methods[k], **self.shape_args[k]
+        )
         j = np.arange(self.n_max - 1)[None, :]
         same = (nodes.wrap[:, :-1] >= 0) & (nodes.wrap[:, :-1] == nodes.wrap[:, 1:])
         eligible = has[:, None] & (j >= start[:, None]) & (j < end[:, None]) & ~same
@@ -295,17 +344,29 @@ class MusclePath:
         local_a = _unrotate(rot, a - origin)
         local_c = _unrotate(rot, c - origin)
         # rows that do not wrap get harmless ends outside the object
-        far = 4.0 * max(max(v) for v in obj.dimensions.values())
+        far = self.far[k]
         local_a = np.where(put[:, None], local_a, np.array([far, 0.0, 0.0]))
         local_c = np.where(put[:, None], local_c, np.array([0.0, far, 0.0]))
-        t1, t2, arc = wrap_over(obj, local_a, local_c, sigma, method=self.methods[k])
+        t1, t2, arc = wrap_over(
+            obj, local_a, local_c, sigma, method=self.methods[k], **self.shape_args[k]
+        )
         x1 = _rotate(rot, t1) + origin
         x2 = _rotate(rot, t2) + origin
         stored, f1, f2 = earlier
         xs1 = np.where(stored[:, None], f1, x1)
         xs2 = np.where(stored[:, None], f2, x2)
-        body = self.bodies.index(obj.body)
-        return _insert(nodes, chosen, x1, x2, xs1, xs2, body, k, arc), put, x1, x2
+        return _insert(nodes, chosen, x1, x2, xs1, xs2, self.wrap_body[k], k, arc), put, x1, x2
+
+    def _rows(self, idx: np.ndarray) -> MusclePath:
+        """This path over the rows ``idx`` of a stack (itself when not a stack)."""
+        if self.body_of.ndim == 1:
+            return self
+        out = object.__new__(type(self))
+        out.__dict__.update(self.__dict__)
+        out.body_of = self.body_of[idx]
+        out.wrap_body = [w[idx] for w in self.wrap_body]
+        out.shape_args = [{key: v[idx] for key, v in a.items()} for a in self.shape_args]
+        return out
 
     def _stores(self, b: int, dtype):
         return [
@@ -352,14 +413,15 @@ class MusclePath:
                 for w in self.wraps
             ]
             sub_opensim = as_opensim if every else as_opensim[idx]
+            solver = self if every else self._rows(idx)
             results = np.zeros((idx.size, n_w), int)
             for i in range(n_w):
                 for k in range(n_w):
                     rows = order[idx, i] == k
                     if not rows.any():
                         continue
-                    chosen, sigma, res = self.decide(sub, k, sub_active, sub_frames[k])
-                    sub = self._step(
+                    chosen, sigma, res = solver.decide(sub, k, sub_active, sub_frames[k])
+                    sub = solver._step(
                         sub, k, rows, chosen, sigma, sub_frames[k], sub_stores, sub_opensim
                     )
                     results[:, i] = np.where(rows, res, results[:, i])

@@ -109,8 +109,11 @@ def _constrained_direction(ar, br, r: float, axis: int, sign: int) -> np.ndarray
     return np.where(ccw, 1.0, -1.0)
 
 
-def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
+def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray, *, radius=None, length=None):
     """Wrap the segments ``a -> b`` (``(..., 3)``, wrap frame) over the cylinder ``obj``.
+
+    ``radius``, ``length``: per row of the batch (its first axis) instead of ``obj``'s, for
+    segments of several cylinders of one quadrant at once.
 
     Returns
     -------
@@ -119,8 +122,14 @@ def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
     t_a, t_b : (..., 3) tangent points (meaningful where code > 0), wrap frame.
     arc : (...) length of the helical arc between them.
     """
-    r = float(obj.dimensions["radius"][0])
-    half = 0.5 * float(obj.dimensions["length"][0])
+    if radius is None:
+        r = float(obj.dimensions["radius"][0])
+        half = 0.5 * float(obj.dimensions["length"][0])
+    else:  # per row, broadcast over the segments of each row
+        batch = np.shape(a)[:-1]
+        expand = (-1,) + (1,) * (len(batch) - 1)
+        r = np.broadcast_to(np.reshape(radius, expand), batch)
+        half = np.broadcast_to(0.5 * np.reshape(length, expand), batch)
     ar, br = np.real(a), np.real(b)
     inside = (ar[..., 0] ** 2 + ar[..., 1] ** 2 < r * r) | (
         br[..., 0] ** 2 + br[..., 1] ** 2 < r * r
@@ -155,6 +164,8 @@ def cylinder(obj: WrapObject, a: np.ndarray, b: np.ndarray):
     code = code.reshape(-1)
     sel = np.flatnonzero(code > 0)
     sa, sb = a.reshape(-1, 3)[sel], b.reshape(-1, 3)[sel]
+    if radius is not None:
+        r, half = r.reshape(-1)[sel], half.reshape(-1)[sel]
     if obj.quadrant == "all":  # the shorter way round (the one of the two ways computed)
         ccw, cw = helical_wrap(sa, sb, r, 1.0), helical_wrap(sa, sb, r, -1.0)
         first = np.real(ccw[3]) <= np.real(cw[3])
@@ -253,10 +264,19 @@ def sphere(obj: WrapObject, a: np.ndarray, b: np.ndarray):
     )
 
 
-def wrap_segments(obj: WrapObject, a: np.ndarray, b: np.ndarray, *, method: str = "hybrid"):
-    """Whether and how the segments ``a -> b`` wrap (see :func:`cylinder`, :func:`sphere`)."""
+def wrap_segments(
+    obj: WrapObject,
+    a: np.ndarray,
+    b: np.ndarray,
+    *,
+    method: str = "hybrid",
+    radius=None,
+    length=None,
+):
+    """Whether and how the segments ``a -> b`` wrap (see :func:`cylinder`, :func:`sphere`);
+    ``radius`` and ``length`` per row for cylinders only."""
     if obj.kind == "WrapCylinder":
-        return cylinder(obj, a, b)
+        return cylinder(obj, a, b, radius=radius, length=length)
     if obj.kind == "WrapSphere":
         return sphere(obj, a, b)
     if obj.kind == "WrapEllipsoid":
@@ -265,15 +285,24 @@ def wrap_segments(obj: WrapObject, a: np.ndarray, b: np.ndarray, *, method: str 
 
 
 def wrap_over(
-    obj: WrapObject, a: np.ndarray, b: np.ndarray, sigma: np.ndarray, *, method: str = "hybrid"
+    obj: WrapObject,
+    a: np.ndarray,
+    b: np.ndarray,
+    sigma: np.ndarray,
+    *,
+    method: str = "hybrid",
+    radius=None,
+    length=None,
 ):
     """Tangent points and arc of segments known to wrap, winding ``sigma`` (complex-step safe).
 
     Where a row does not wrap, pass any end points outside the object; its values are unused.
-    ``method``: the PathWrap's method (it sets an ellipsoid's wrapping plane).
+    ``method``: the PathWrap's method (it sets an ellipsoid's wrapping plane); ``radius``
+    (and ``length``, unused here) per row for cylinders only.
     """
     if obj.kind == "WrapCylinder":
-        t_a, t_b, arc, _ = helical_wrap(a, b, float(obj.dimensions["radius"][0]), sigma)
+        r = float(obj.dimensions["radius"][0]) if radius is None else radius
+        t_a, t_b, arc, _ = helical_wrap(a, b, r, sigma)
         return t_a, t_b, arc
     if obj.kind == "WrapSphere":
         t_a, t_b, arc, _ = _sphere_arc(a, b, float(obj.dimensions["radius"][0]), sigma)
