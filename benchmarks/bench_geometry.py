@@ -1,6 +1,6 @@
 """Speed of the muscle geometry over a stance: a table of median times.
 
-The Rajagopal-family model of the shared data (80 muscles, 22 of them wrapping over cylinders,
+The Rajagopal-family model of the shared data (80 muscles, 42 of them wrapping over cylinders,
 the gastrocnemii over two) at 150 frames of the gait2392 tutorial's walking kinematics (its
 inverse-kinematics file; the coordinates it lacks stay at their defaults): forward kinematics
 of every body, and the whole geometry (wrapped paths, lengths and moment arms about the right

@@ -532,6 +532,26 @@ def test_agreement_with_opensim_on_a_subset_of_poses(rajagopal, tmp_path):
     assert max(worst[m] for m in wrapped) < 0.5e-3
 
 
+def test_muscles_solved_together_as_each_alone(rajagopal):
+    """Muscles of one path layout are solved as one stack of rows (radii, lengths and bodies
+    per row; both kinds of length of the two-wrap gastrocnemii in one solve): every muscle's
+    lengths and moment arms as when it is the only one asked for."""
+    _, q = read_poses(rajagopal / "oracle" / "poses.csv")
+    q = {c: v[::8] for c, v in q.items()}
+    model = read_osim(rajagopal / "RajagopalLaiUhlrich2023.osim")
+    muscles = ["vasint_r", "vasmed_r", "recfem_r", "addlong_r", "addbrev_r", "semimem_r"]
+    muscles += ["gasmed_r", "gaslat_r", "gasmed_l", "soleus_r", "tibant_r", "psoas_r"]
+    coords = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r"]
+    together = path_geometry(model, q, muscles, coords, warn_inside=False)
+    for i, name in enumerate(muscles):
+        alone = path_geometry(model, q, [name], coords, warn_inside=False, warn_coordinates=False)
+        np.testing.assert_allclose(together.lengths_m[:, i], alone.lengths_m[:, 0], 0, 1e-12)
+        np.testing.assert_allclose(
+            together.moment_arms_m[:, i], alone.moment_arms_m[:, 0], 0, 1e-12
+        )
+        np.testing.assert_array_equal(together.nodes[name].n, alone.nodes[name].n)
+
+
 def test_geometry_script_writes_the_oracle_format(rajagopal, tmp_path):
     from problems.muscle_geometry import main
 

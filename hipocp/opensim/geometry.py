@@ -3,7 +3,9 @@ and moment arms.
 
 Everything is vectorised over frames (no Python loop per frame): the forward kinematics
 composes batched rotations joint by joint, path points are placed in all frames at once, and
-the wrapping of :mod:`hipocp.opensim.wraps` runs on arrays of path nodes, one row per frame.
+the wrapping of :mod:`hipocp.opensim.wraps` runs on arrays of path nodes, one row per frame;
+muscles of one path layout (:meth:`~hipocp.opensim.paths.MusclePath.layout`) are solved as one
+stack of rows, each row computing exactly what it would alone.
 
 *Coordinates as OpenSim resolves them* (:func:`resolve_coordinates`): coordinates absent from
 the table take their default value (one warning lists them), a CoordinateCouplerConstraint's
