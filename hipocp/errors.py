@@ -10,7 +10,9 @@ Ctrl-C (SIGINT) and SIGTERM inside :func:`interruptible` raise :class:`Interrupt
 runs Python's signal handlers while Ipopt iterates and turns any exception raised there into
 a failed solve (``NonIpopt_Exception_Thrown``); the guard therefore also records the signal,
 and the solve loop calls :func:`check_interrupt` after each instant, so that the run stops
-instead of counting the instant as failed and going on.
+instead of counting the instant as failed and going on. An exception that a library raises in
+place of :class:`Interrupted` (a signal inside another CasADi call) leaves the guard as
+:class:`Interrupted` when a signal was recorded.
 
 Exit codes (see the README table):
 
@@ -92,6 +94,14 @@ def interruptible(signals=(signal.SIGINT, signal.SIGTERM)):
     _depth = 1
     try:
         yield
+    except Interrupted:
+        raise
+    except Exception as err:
+        # the signal's exception raised inside a library call (CasADi turns it into its own
+        # RuntimeError) still means the run was interrupted
+        if _received:
+            raise Interrupted(_received[-1]) from err
+        raise
     finally:
         _depth = 0
         for s, h in previous.items():

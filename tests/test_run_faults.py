@@ -71,6 +71,23 @@ def test_signal_mid_solve_stops_the_run_and_leaves_out_as_it_was(tmp_path, signu
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporary left
 
 
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_that_a_library_turns_into_its_own_error_still_interrupts(signum, code):
+    """CasADi raises its own RuntimeError when a signal handler raises inside one of its calls;
+    the guard turns it back into the interruption it was."""
+    from hipocp.errors import Interrupted, interruptible
+
+    with pytest.raises(Interrupted) as info, interruptible():
+        try:
+            os.kill(os.getpid(), signum)
+            time.sleep(5)  # the handler runs here and raises
+        except Interrupted as err:
+            raise RuntimeError("Error in Function::call for 'nlp'") from err
+    assert info.value.exit_code == code
+    with pytest.raises(RuntimeError, match="no signal"), interruptible():
+        raise RuntimeError("no signal: an error stays an error")
+
+
 @pytest.mark.slow
 def test_two_runs_on_one_out_give_one_whole_folder_and_one_clear_error(tmp_path):
     out = tmp_path / "run"
