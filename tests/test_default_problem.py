@@ -236,7 +236,7 @@ def test_gluteus_medius_carries_single_support(coupled):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="rectus femoris, a hip flexor and abductor, peaks in late stance at a little more "
+    reason="rectus femoris, a hip flexor and knee extensor, peaks in late stance at a little more "
     "than half the gluteus medius peak on the default problem; its numbers and the uncertain "
     "late-stance hip flexor moment behind them: docs/whole_leg.md, 'Recruitment that can be "
     "checked'",
