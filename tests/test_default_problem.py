@@ -48,30 +48,21 @@ def test_equilibrium_residuals_recomputed_outside_the_nlp(problem, coupled):
         assert loads.inertial_force_n is not None
         u = coupled.translation_m[k]
         _, f_c, m_c = contact_state(problem.cartilage, u)
-        force, moment = equilibrium_residuals(
-            loads,
-            coupled.forces_n[k],
+        instant = dict(
             translation_m=u,
             joint_force_n=f_c,
             joint_moment_nm=m_c,
             head_centre_m=np.zeros(3),
             reserve_nm=coupled.reserve_nm[k, :3],
             crosses_hip=muscles.crosses_hip,
-            ligaments=muscles.ligaments,
+        )
+        force, moment = equilibrium_residuals(
+            loads, coupled.forces_n[k], ligaments=muscles.ligaments, **instant
         )
         assert np.abs(force).max() < 1e-6 * bw
         assert np.abs(moment).max() < 1e-6 * bw  # BW·m
         if np.nanmax(coupled.ligament_forces_n[k]) > 1.0:
-            without, _ = equilibrium_residuals(
-                loads,
-                coupled.forces_n[k],
-                translation_m=u,
-                joint_force_n=f_c,
-                joint_moment_nm=m_c,
-                head_centre_m=np.zeros(3),
-                reserve_nm=coupled.reserve_nm[k, :3],
-                crosses_hip=muscles.crosses_hip,
-            )
+            without, _ = equilibrium_residuals(loads, coupled.forces_n[k], **instant)
             assert np.abs(without).max() > 0.5
         extra = loads.extra_arms_m @ coupled.forces_n[k] + loads.extra_loads_nm
         assert np.abs(extra + coupled.reserve_nm[k, 3:]).max() < 1e-6 * bw

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from folder_helpers import unwritable_out
 
 from hipocp import cli
 from hipocp.errors import EXIT_FAILED_INSTANTS, EXIT_INPUT, EXIT_USAGE
@@ -127,18 +128,7 @@ def test_unwritable_out_is_refused_before_solving(tmp_path, kind, capsys, monkey
         raise AssertionError("solved before checking --out")
 
     monkeypatch.setattr(walking_default, "solve", no_solve)
-    if kind == "file":
-        out = tmp_path / "taken"
-        out.write_text("a file")
-        expected = f"output folder {out} is a file, not a folder"
-    else:
-        if os.geteuid() == 0:
-            pytest.skip("root writes into read-only folders")
-        parent = tmp_path / "ro"
-        parent.mkdir()
-        parent.chmod(0o500)
-        out = parent / "run"
-        expected = f"its folder {parent} is not writable"
+    out, expected = unwritable_out(tmp_path, kind)
     before = sorted(tmp_path.rglob("*"))
     code = cli.run(walking_default.main, ["--instants", "3", "--out", str(out)])
     err = capsys.readouterr().err.strip().splitlines()

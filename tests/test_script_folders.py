@@ -5,9 +5,9 @@ as it was, and a run that completes replaces it whole."""
 from __future__ import annotations
 
 import json
-import os
 
 import pytest
+from folder_helpers import unwritable_out
 
 from hipocp import cli
 from hipocp.errors import EXIT_INPUT
@@ -38,18 +38,7 @@ def test_unwritable_out_is_refused_before_solving(tmp_path, script, kind, capsys
         raise AssertionError("ran before checking --out")
 
     monkeypatch.setattr(script, "_run", no_run)
-    if kind == "file":
-        out = tmp_path / "taken"
-        out.write_text("a file")
-        expected = f"output folder {out} is a file, not a folder"
-    else:
-        if os.geteuid() == 0:
-            pytest.skip("root writes into read-only folders")
-        parent = tmp_path / "ro"
-        parent.mkdir()
-        parent.chmod(0o500)
-        out = parent / "run"
-        expected = f"its folder {parent} is not writable"
+    out, expected = unwritable_out(tmp_path, kind)
     before = sorted(tmp_path.rglob("*"))
     code = cli.run(script.main, _script_args(script, tmp_path, out))
     err = capsys.readouterr().err.strip().splitlines()
