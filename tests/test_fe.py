@@ -239,6 +239,41 @@ def test_offset_sheet_copies_the_face_and_extends_it_by_one_ring():
     assert {tuple(sorted(t)) for t in faces} <= bnd
 
 
+def test_corner_field_is_linear_between_the_corners_and_the_excess_is_measured():
+    from hipocp.contact.fe import corner_interpolated, midside_excess
+
+    # one 6-node triangle: corners 0-2, midsides of edges 0-1, 1-2, 2-0
+    faces6 = np.array([[0, 1, 2, 3, 4, 5]])
+    p = np.array([2.0, 4.0, 6.0, 3.6, 5.5, 4.4])  # midsides 20 %, 10 %, 10 % above linear
+    q = corner_interpolated(faces6, p)
+    assert q == pytest.approx([2.0, 4.0, 6.0, 3.0, 5.0, 4.0])
+    assert p[:3] == pytest.approx([2.0, 4.0, 6.0])  # the input is left as it was
+    # edges whose corners' mean exceeds half the peak (6.0 * 0.5 = 3): 1-2 (5.0), 2-0 (4.0)
+    assert midside_excess(faces6, p) == pytest.approx(1.1)
+    assert midside_excess(faces6, q) == pytest.approx(1.0)
+
+
+@needs_ccx
+def test_corner_field_carries_the_load_of_a_nearly_incompressible_layer(tmp_path):
+    """A bonded layer at nu = 0.49 under a rigid sphere: the 10-node tetrahedra's midside
+    nodes oscillate (their normal stress well above the mean of their edge's corners), so
+    the all-node field integrates to far more than the load; the reported corner field
+    carries the load. At nu = 0.3 there is no oscillation and the two fields agree."""
+    from hipocp.contact.fe_verify import thin_layer_case
+
+    incompressible, _ = thin_layer_case(poisson=0.49, size_m=1.5e-3, workdir=tmp_path / "a")
+    everywhere = incompressible.info["stress_field"]
+    assert incompressible.info["stress_midside_excess"] > 1.08
+    assert everywhere["resultant_err_pct"] > 8.0
+    assert incompressible.info["pressure_resultant_err_pct"] < 2.5
+    assert incompressible.peak_pressure_pa < 0.9 * everywhere["peak_pressure_mpa"] * 1e6
+    compressible, _ = thin_layer_case(poisson=0.3, size_m=1.5e-3, workdir=tmp_path / "b")
+    assert compressible.info["stress_midside_excess"] == pytest.approx(1.0, abs=0.01)
+    assert compressible.peak_pressure_pa == pytest.approx(
+        compressible.info["stress_field"]["peak_pressure_mpa"] * 1e6, rel=0.01
+    )
+
+
 @needs_ccx
 def test_touching_pair_carries_the_load_it_is_given(tmp_path):
     """Segmented-like surfaces that touch and interpenetrate at zero translation: with the
@@ -297,5 +332,5 @@ def test_normal_stress_is_the_traction_along_the_vertex_normals():
     p = normal_stress(pts, faces, ids, stress)
     assert p[:3] == pytest.approx(4.0e6) and p[3] == 0.0  # node 14 has no value
     mesh = TetMesh(points_m=np.eye(4)[:, :3], tets=np.array([[0, 1, 2, 3]]))
-    with pytest.raises(ValueError, match="pressure must be 'stress' or 'contact'"):
+    with pytest.raises(ValueError, match="pressure must be one of"):
         FEModel(cup=mesh, head=mesh, pressure="cpress")

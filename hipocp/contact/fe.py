@@ -26,12 +26,20 @@ displacement, total reactions).
 The reported pressure at the articular nodes is the layer's compressive normal stress there
 (:func:`normal_stress`, :attr:`FEModel.pressure`), not CalculiX's ``CPRESS`` (the penalty
 times each slave node's own overclosure, which on touching faceted surfaces is not the
-traction the contact transmits; kept in ``FEResult.info["contact_field"]``). The field is
-interpolated linearly over the four sub-triangles of each 6-node articular face
-(:func:`surface_integrals`): load, resultant and centre of pressure integrate it; the contact
-area is the tributary area of the loaded nodes in contact; mean pressure is load over area
-and peak pressure the largest nodal pressure. ``info["pressure_resultant_err_pct"]`` compares
-the resultant with the force carried (the quality gate of ``docs/fe_reference.md``).
+traction the contact transmits; kept in ``FEResult.info["contact_field"]``). By default it is
+taken at the corner nodes of the 6-node articular faces and is linear between them
+(:func:`corner_interpolated`): in a nearly incompressible layer (ν = 0.49) the 10-node
+tetrahedra put an element-scale oscillation on the midside nodes' stresses (on a flat
+bonded layer under a sphere the midside nodes carry 12-18 % more than the mean of their
+edge's corners, and the all-node field integrates to 11-13 % more than the load; at
+ν = 0.3 the two agree to 0.4 %; ``docs/fe_reference.md``); the contact area is still told at
+every node (in contact, compressive). The all-node field stays in
+``FEResult.info["stress_field"]`` with its midside excess. The field is interpolated linearly
+over the four sub-triangles of each 6-node articular face (:func:`surface_integrals`): load,
+resultant and centre of pressure integrate it; the contact area is the tributary area of the
+loaded nodes in contact; mean pressure is load over area and peak pressure the largest nodal
+pressure. ``info["pressure_resultant_err_pct"]`` compares the resultant with the force
+carried (the quality gate of ``docs/fe_reference.md``).
 """
 
 from __future__ import annotations
@@ -49,6 +57,8 @@ from hipocp.contact.fe_mesh import _TET_FACES, TetMesh
 
 CCX = "ccx"
 MM = 1e3
+#: The pressure fields an FE result can report (:attr:`FEModel.pressure`).
+PRESSURE_FIELDS = ("corner_stress", "stress", "contact")
 
 
 def ccx_available() -> str | None:
@@ -93,11 +103,14 @@ class FEModel:
         For segmented surfaces that touch at zero translation, where the two triangulations
         interpenetrate by their chord sag; the start translation should then be zero.
     pressure : str
-        The reported pressure field at the articular nodes: ``"stress"`` (default) the
-        compressive normal stress of the layer there (CalculiX's nodal stresses, the traction
-        the cartilage carries), ``"contact"`` CalculiX's contact pressure ``CPRESS`` (the
-        penalty times each slave node's own overclosure; see ``docs/fe_reference.md`` for
-        why it misreports the load on segmented surfaces).
+        The reported pressure field at the articular nodes: ``"corner_stress"`` (default)
+        the compressive normal stress of the layer (CalculiX's nodal stresses, the traction
+        the cartilage carries) at the corner nodes of the articular faces, linear between
+        them (:func:`corner_interpolated`); ``"stress"`` the same at every node, midside
+        nodes included (their element-scale oscillation in a nearly incompressible layer
+        inflates the peak and the load); ``"contact"`` CalculiX's contact pressure
+        ``CPRESS`` (the penalty times each slave node's own overclosure; see
+        ``docs/fe_reference.md`` for why it misreports the load on segmented surfaces).
     """
 
     cup: TetMesh
@@ -114,13 +127,13 @@ class FEModel:
     spherical: bool = False
     radial: bool = False
     adjust_m: float | None = None
-    pressure: str = "stress"
+    pressure: str = "corner_stress"
     name: str = "fe"
 
     def __post_init__(self):
-        if self.pressure not in ("stress", "contact"):
+        if self.pressure not in PRESSURE_FIELDS:
             raise ValueError(
-                f"{self.name}: pressure must be 'stress' or 'contact', got {self.pressure!r}"
+                f"{self.name}: pressure must be one of {PRESSURE_FIELDS}, got {self.pressure!r}"
             )
         if not (self.modulus_pa > 0 and 0 <= self.poisson < 0.5):
             raise ValueError(
@@ -379,6 +392,35 @@ def split_quadratic(faces6: np.ndarray) -> np.ndarray:
     )
 
 
+#: Midside node of each edge of a 6-node triangle and the edge's two corners.
+_EDGES6 = ((3, 0, 1), (4, 1, 2), (5, 2, 0))
+
+
+def corner_interpolated(faces6: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Nodal values ``p`` with each midside node of the 6-node triangles ``faces6`` replaced
+    by the mean of its edge's two corners: the field linear over each face between its
+    corners, on the same nodes."""
+    q = np.array(p, dtype=float, copy=True)
+    for m, a, b in _EDGES6:
+        q[faces6[:, m]] = 0.5 * (p[faces6[:, a]] + p[faces6[:, b]])
+    return q
+
+
+def midside_excess(faces6: np.ndarray, p: np.ndarray, *, above: float = 0.5) -> float:
+    """Median over the edges whose corners' mean exceeds ``above`` times the peak of
+    ``p[midside] / mean(p[corners])``: about 1 for a field smooth on the element scale
+    (a parabola over a 3 mm edge of a 20 mm patch: below 1.006), above it where the
+    midside nodes oscillate. NaN when no edge is that loaded."""
+    peak = float(np.max(p)) if len(p) else 0.0
+    ratios = []
+    for m, a, b in _EDGES6:
+        mean = 0.5 * (p[faces6[:, a]] + p[faces6[:, b]])
+        sel = mean > above * peak
+        ratios.append(p[faces6[sel, m]] / mean[sel])
+    r = np.concatenate(ratios)
+    return float(np.median(r)) if r.size and peak > 0 else float("nan")
+
+
 def surface_integrals(
     points: np.ndarray, faces: np.ndarray, p: np.ndarray, *, loaded: np.ndarray | None = None
 ) -> dict:
@@ -598,13 +640,28 @@ def _collect(model: FEModel, load, job: Path, numbering: dict, elapsed: float) -
             p_contact[remap[node - 1]] = max(val[3], 0.0) * 1e6
     fields = {"contact": p_contact}
     stress = read_frd_block(frd, "STRESS")
+    faces6 = remap[numbering["cup_art_faces"]]
     if stress:
         fields["stress"] = np.maximum(normal_stress(sub, faces, used + 1, stress), 0.0)
+        # no traction where CalculiX has the node open (the linear ramp from a loaded
+        # corner would otherwise run past the contact edge)
+        closed_now = np.zeros(len(used), dtype=bool)
+        for node, val in contact.items():
+            if node <= n_cup and remap[node - 1] >= 0 and len(val) >= 4:
+                closed_now[remap[node - 1]] = val[3] > 0
+        fields["corner_stress"] = np.where(
+            closed_now, corner_interpolated(faces6, fields["stress"]), 0.0
+        )
     if model.pressure not in fields:
         raise RuntimeError(f"{model.name}: no {model.pressure!r} field in {frd}")
     p = fields[model.pressure]
     closed = p_contact > 0  # CalculiX: the node is in contact (overclosure > 0)
     integ = surface_integrals(sub, faces, p, loaded=closed)
+    if model.pressure == "corner_stress":
+        # where the layer is in contact is told at every node (closed, compressive normal
+        # stress): the corner field's linear ramps would move the edge by half an element
+        integ["area"] = surface_integrals(sub, faces, fields["stress"], loaded=closed)["area"]
+        integ["mean"] = integ["load"] / integ["area"] if integ["area"] > 0 else 0.0
     info = {
         "spring_force_n": spring.tolist(),
         "penalty_pa_per_m": model.penalty,
@@ -616,6 +673,8 @@ def _collect(model: FEModel, load, job: Path, numbering: dict, elapsed: float) -
         ),
         "max_cup_displacement_mm": float(np.abs(cup_disp).max() * MM),
     }
+    if "stress" in fields:
+        info["stress_midside_excess"] = midside_excess(faces6, fields["stress"])
     for name, field_pa in fields.items():
         other = surface_integrals(sub, faces, field_pa, loaded=closed)
         info[f"{name}_field"] = {

@@ -96,6 +96,8 @@ class ContactMetrics:
     area_p10_m2: float = float("nan")
     load_from_pressure_n: float = float("nan")
     resultant_err_pct: float = float("nan")
+    peak_all_nodes_pa: float = float("nan")
+    midside_excess: float = float("nan")
 
 
 def reduced_at_force(cartilage: Cartilage, force_n, *, u0=None) -> ContactMetrics:
@@ -195,6 +197,9 @@ def fe_metrics(result) -> ContactMetrics:
             else result.info["contact_load_from_pressure_n"]
         ),
         resultant_err_pct=float(result.info.get("pressure_resultant_err_pct", float("nan"))),
+        peak_all_nodes_pa=1e6
+        * float(result.info.get("stress_field", {}).get("peak_pressure_mpa", np.nan)),
+        midside_excess=float(result.info.get("stress_midside_excess", float("nan"))),
     )
 
 
@@ -256,6 +261,13 @@ def compare_row(name: str, index: int, reduced: ContactMetrics, fe: ContactMetri
         row[f"{label}_force_n"] = float(np.linalg.norm(m.force_on_head_n))
     row["fe_load_from_pressure_n"] = float(fe.load_from_pressure_n)
     row["fe_resultant_err_pct"] = float(fe.resultant_err_pct)
+    # the FE's normal stress at every articular node, midside nodes included (not the
+    # reported field: their oscillation at nu -> 1/2 inflates it; docs/fe_reference.md)
+    row["fe_peak_pressure_all_nodes_mpa"] = fe.peak_all_nodes_pa / 1e6
+    row["fe_midside_excess"] = float(fe.midside_excess)
+    row["peak_pressure_all_nodes_err_pct"] = 100 * (
+        row["reduced_peak_pressure_mpa"] / row["fe_peak_pressure_all_nodes_mpa"] - 1
+    )
     for key in ("peak_pressure", "mean_pressure"):
         row[f"{key}_err_pct"] = 100 * (row[f"reduced_{key}_mpa"] / row[f"fe_{key}_mpa"] - 1)
     row["contact_area_err_pct"] = 100 * (
@@ -266,6 +278,11 @@ def compare_row(name: str, index: int, reduced: ContactMetrics, fe: ContactMetri
         np.linalg.norm(reduced.pressure_centre_m - fe.pressure_centre_m) * 1e3
     )
     return row
+
+
+def _nanmax(values) -> float:
+    v = np.asarray(list(values), dtype=float)
+    return float(np.nanmax(v)) if np.any(np.isfinite(v)) else float("nan")
 
 
 def summarise(rows: list[dict], calibration: dict) -> dict:
@@ -286,6 +303,8 @@ def summarise(rows: list[dict], calibration: dict) -> dict:
         "contact_area_err_pct_max": worst("contact_area_err_pct"),
         "area_p10_err_pct_max": worst("area_p10_err_pct"),
         "cop_err_mm_max": worst("cop_err_mm"),
+        "peak_pressure_all_nodes_err_pct_max": worst("peak_pressure_all_nodes_err_pct"),
+        "fe_midside_excess_max": _nanmax(r.get("fe_midside_excess", np.nan) for r in rows),
         "fe_resultant_err_pct_max": fe_err,
         "fe_quality_gate_pct": FE_QUALITY_GATE_PCT,
         "fe_quality_ok": bool(fe_err <= FE_QUALITY_GATE_PCT),
