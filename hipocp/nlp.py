@@ -149,15 +149,77 @@ class Layout:
     user_parameters: dict[str, slice]
 
 
+class NumpyFunction:
+    """A CasADi Function evaluated on numpy vectors through its buffers (``Function.buffer``).
+
+    A call through CasADi's Python interface converts every numpy input to a ``DM`` and every
+    output back, about 40 µs for a vector of 500 numbers; here the inputs are copied into
+    arrays the function reads directly and the outputs are copied out of arrays it writes. Inputs
+    and outputs must be dense (outputs are the values, inputs are flattened column by column).
+    Inputs not given are zero. The function keeps one memory for all its calls (a hot-started
+    solver stays hot) and the buffers are shared: one evaluation at a time.
+    """
+
+    def __init__(self, fn: ca.Function):
+        for i in range(fn.n_out()):
+            if not fn.sparsity_out(i).is_dense():
+                raise ValueError(f"{fn.name()}: output {fn.name_out(i)!r} is not dense")
+        for i in range(fn.n_in()):
+            if not fn.sparsity_in(i).is_dense():
+                raise ValueError(f"{fn.name()}: input {fn.name_in(i)!r} is not dense")
+        self.fn = fn
+        self._index = {name: i for i, name in enumerate(fn.name_in())}
+        self._args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        self._res = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+        self._names_out = fn.name_out()
+        self._given: set[int] = set()
+        self._buffer, self._eval = fn.buffer()
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buffer.set_res(i, memoryview(r))
+
+    def __call__(self, *args, **kwargs) -> dict[str, np.ndarray]:
+        """The outputs by name (copies) at the inputs, given in order or by name."""
+        given = set()
+        for i, value in enumerate(args):
+            self._args[i][:] = np.ravel(value, order="F")
+            given.add(i)
+        for name, value in kwargs.items():
+            i = self._index[name]
+            self._args[i][:] = np.ravel(value, order="F")
+            given.add(i)
+        for i in self._given - given:
+            self._args[i][:] = 0.0
+        self._given = given
+        self._eval()
+        return {name: r.copy() for name, r in zip(self._names_out, self._res, strict=True)}
+
+    def stats(self) -> dict:
+        """The statistics of the last evaluation (as ``Function.stats``)."""
+        return dict(self._buffer.stats())
+
+    def __getstate__(self):
+        return {"fn": self.fn}
+
+    def __setstate__(self, state):
+        self.__init__(state["fn"])
+
+
 class _Solvers:
     """The cold- and warm-start Ipopt solvers of one NLP, each created on first use (creating
     one costs about as much as building the NLP's graph; a study warm-started from earlier runs
     never needs the cold one). Shared by the copies :meth:`InstantNLP.with_cartilage` makes."""
 
-    def __init__(self, name: str, nlp: dict, options: SolverOptions):
+    def __init__(self, name: str, nlp: dict, options: SolverOptions, term_values: ca.Function):
         self._name, self._nlp, self._options = name, nlp, options
         self._made: dict[bool, ca.Function] = {}
-        self._qp: ca.Function | None = None
+        self._qp: NumpyFunction | None = None
+        self._terms = NumpyFunction(term_values)
+
+    def term_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The weighted objective terms at ``x`` and ``p``."""
+        return self._terms(x, p)["terms"]
 
     def restart_qp(self) -> None:
         """Forget qpOASES's active set: the next QP starts afresh, so that a run's solutions do
@@ -168,16 +230,17 @@ class _Solvers:
         """Solution and statistics of qpOASES on the NLP (a convex QP), called as Ipopt is.
 
         qpOASES prints its licence banner to the C standard output when it is created and
-        when it starts afresh, so it is created and called with that output sent to the null
-        device (about 10 µs a call)."""
+        at its first solve, and error messages when a solve fails, so it is created and called
+        with that output sent to the null device (about 4 µs a call). It is called through its
+        buffers (:class:`NumpyFunction`): the solution's vectors are numpy arrays."""
         if self._qp is None:
             opts = {"printLevel": "none", "sparse": True, "error_on_fail": False}
             opts["print_time"] = False
             with _quiet_stdout():
-                self._qp = ca.qpsol(f"{self._name}_qp", "qpoases", self._nlp, opts)
+                self._qp = NumpyFunction(ca.qpsol(f"{self._name}_qp", "qpoases", self._nlp, opts))
         with _quiet_stdout():
             sol = self._qp(**data)
-        return sol, dict(self._qp.stats())
+        return sol, self._qp.stats()
 
     def get(self, *, warm: bool) -> ca.Function:
         if warm not in self._made:
@@ -188,6 +251,18 @@ class _Solvers:
         return self._made[warm]
 
 
+_C_FFLUSH = None  # the C library's fflush, looked up once (a ctypes.CDLL costs a class)
+
+
+def _c_fflush():
+    global _C_FFLUSH
+    if _C_FFLUSH is None:
+        import ctypes
+
+        _C_FFLUSH = ctypes.CDLL(None).fflush
+    return _C_FFLUSH
+
+
 @contextmanager
 def _quiet_stdout():
     """Send the standard output to the null device for a while: Python's, through which
@@ -195,9 +270,7 @@ def _quiet_stdout():
     sys.stdout.flush()
     with redirect_stdout(io.StringIO()):
         try:
-            import ctypes
-
-            flush = ctypes.CDLL(None).fflush
+            flush = _c_fflush()
             saved, null = os.dup(1), os.open(os.devnull, os.O_WRONLY)
         except (OSError, AttributeError, TypeError, ValueError):  # no C library or no fd 1
             yield
@@ -242,14 +315,17 @@ class QuadraticForm:
     def __init__(self, hessian: ca.MX | ca.SX, p):
         rows, cols = hessian.sparsity().get_triplet()
         self.diagonal = rows == cols
-        expr = ca.diag(hessian) if self.diagonal else ca.densify(hessian)
-        self._fn = ca.Function("qp_hessian", [p], [expr])
+        self.n = hessian.size1()
+        expr = ca.diag(hessian) if self.diagonal else hessian
+        fn = ca.Function("qp_hessian", [p], [ca.densify(expr)], ["p"], ["h"])
+        self._fn = NumpyFunction(fn)
 
     def convex(self, p: np.ndarray) -> bool:
         """Whether the objective is convex at the parameters ``p``."""
-        h = np.asarray(self._fn(p))
+        h = self._fn(p)["h"]
         if self.diagonal:
             return bool(np.all(h >= 0))
+        h = h.reshape(self.n, self.n, order="F")
         h = 0.5 * (h + h.T)
         eig = np.linalg.eigvalsh(h)
         return bool(eig.min() >= -1e-12 * max(1.0, float(np.abs(eig).max())))
@@ -621,8 +697,10 @@ def build_instant_nlp(
     quadratic = None
     if not coupled and options.qp:  # rigid: equilibrium linear in the unknowns
         quadratic = quadratic_form(objective, nlp["g"], x, p)
-    solvers = _Solvers(f"hip_{mode}", nlp, options)
-    term_values = ca.Function("term_values", [x, p], [ca.vertcat(*values)])
+    term_values = ca.Function(
+        "term_values", [x, p], [ca.densify(ca.vertcat(*values))], ["x", "p"], ["terms"]
+    )
+    solvers = _Solvers(f"hip_{mode}", nlp, options, term_values)
 
     contact_solver = None
     if mode == "uncoupled":

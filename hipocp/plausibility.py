@@ -126,6 +126,13 @@ def grf_findings(grf_n: np.ndarray, body_weight_n: float, time_s, *, source) -> 
     return []
 
 
+def _median(x: np.ndarray) -> float:
+    """The median of a 1-D array (``np.median`` imports ``numpy.ma`` at its first call, about
+    15 ms)."""
+    s = np.sort(x)
+    return float(0.5 * (s[(s.size - 1) // 2] + s[s.size // 2]))
+
+
 def gaps_in_window(
     time_s: np.ndarray,
     values: np.ndarray,
@@ -155,7 +162,7 @@ def gaps_in_window(
         t_in = time_s[inside]
         if t_in.size > 2:
             steps = np.diff(t_in)
-            median = float(np.median(steps))
+            median = _median(steps)
             if steps.max() > GAP_STEPS * median:
                 k = int(np.argmax(steps))
                 raise InputError(

@@ -128,7 +128,10 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
     previous_forces = None  # muscle forces (N) of the last instant Ipopt solved
     u_lim = None if cart is None else translation_bounds_mm(cart, opts)
 
-    for k in tqdm(range(n), desc=f"{problem.name} [{problem.mode}]", disable=not progress):
+    steps = range(n)  # tqdm, even disabled, creates a multiprocessing lock (an import)
+    if progress:
+        steps = tqdm(steps, desc=f"{problem.name} [{problem.mode}]")
+    for k in steps:
         loads = loads_at(k)
         femur_rot[k] = loads.femur_rotation
         if loads.hip_rad is not None:
@@ -266,7 +269,7 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
                 )
 
         solved = not reasons
-        terms = np.asarray(nlp.term_values(sol["x"], pk)).ravel()
+        terms = nlp.solvers.term_values(x, pk)
         records.append(
             InstantRecord(
                 index=k,

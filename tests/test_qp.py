@@ -118,3 +118,47 @@ def test_tutorial_stance_qp_against_a_tight_ipopt(shared_data):
     objective = [r.terms["activation_squared"] for r in qp.records]
     np.testing.assert_allclose(objective, [r.terms["activation_squared"] for r in tight.records])
     assert ca.has_conic("qpoases")
+
+
+def test_buffered_calls_give_casadis_own_results_bit_for_bit(shared_data):
+    """The QP solver, the Hessian check and the term values called through their buffers
+    (:class:`hipocp.nlp.NumpyFunction`) give what CasADi's own calls give, instant after
+    instant (the hot-started QP too), statistics included."""
+    from hipocp.nlp import NumpyFunction, _quiet_stdout
+    from hipocp.opensim.problem import tutorial_problem
+
+    problem, _ = tutorial_problem(shared_data, n_instants=12)
+    nlp = build_nlp(problem)
+    opts = {"printLevel": "none", "sparse": True, "error_on_fail": False, "print_time": False}
+    with _quiet_stdout():
+        own = ca.qpsol("own", "qpoases", nlp.solvers._nlp, opts)
+    nlp.solvers.restart_qp()
+    terms = NumpyFunction(nlp.term_values)
+    iterations = 0
+    for loads in problem.stance_loads().loads:
+        p = nlp.parameter_vector(loads)
+        lbx, ubx = nlp.bounds(f_max_n=loads.f_max_n, f_min_n=loads.f_min_n)
+        data = {"p": p, "lbx": lbx, "ubx": ubx, "lbg": nlp.lbg, "ubg": nlp.ubg}
+        sol, stats = nlp.solve_qp(**data)
+        with _quiet_stdout():
+            ref = own(**data)
+        assert stats["iter_count"] == own.stats()["iter_count"]
+        iterations += stats["iter_count"]
+        assert stats["return_status"] == own.stats()["return_status"]
+        for key in ("x", "f", "g", "lam_x", "lam_g"):
+            np.testing.assert_array_equal(sol[key], np.asarray(ref[key]).ravel())
+        x = sol["x"]
+        expected = np.asarray(nlp.term_values(x, p)).ravel()
+        np.testing.assert_array_equal(terms(x, p)["terms"], expected)
+        np.testing.assert_array_equal(terms(p=p, x=x)["terms"], expected)
+        np.testing.assert_array_equal(nlp.solvers.term_values(x, p), expected)
+    np.testing.assert_array_equal(terms(p=p)["terms"], np.asarray(nlp.term_values(0, p)).ravel())
+    assert iterations > 12  # the active set changed along the stance
+
+
+def test_a_buffered_function_refuses_sparse_outputs():
+    from hipocp.nlp import NumpyFunction
+
+    x = ca.MX.sym("x", 2)
+    with pytest.raises(ValueError, match="output 'y' is not dense"):
+        NumpyFunction(ca.Function("f", [x], [ca.diag(ca.vertcat(x[0], 0))], ["x"], ["y"]))

@@ -141,3 +141,36 @@ def test_opensim_table_reader_fuzz(tmp_path):
         for c in columns:
             np.testing.assert_array_equal(table.column(c), reference.column(c))
     assert len(kinds) == 8
+
+
+def _outcome(path, *, fast: bool):
+    """What the OpenSim-table reader makes of a file: its parts, or its error's message."""
+    from hipocp.opensim.files import _read_storage
+
+    try:
+        t = _read_storage(path, False, fast=fast)
+    except ValueError as err:
+        return str(err)
+    return (t.name, t.columns, t.header, t.in_degrees, t.time_s.tobytes(), t.data.tobytes())
+
+
+def test_one_pass_parse_agrees_with_line_by_line(tmp_path):
+    """The numbers parsed in one pass (``loadtxt``) are those of the line-by-line reader, bit
+    for bit, and every file it cannot take is left to that reader, which names the error."""
+    rng = np.random.default_rng(20261217)
+    good = tmp_path / "good.mot"
+    t = np.linspace(0.0, 1.0, 40)
+    data = np.column_stack([np.pi * t, np.exp(t) * 1e-7, 1e5 / (1 + t), -(t**3)])
+    write_sto(good, time_s=t, columns=["a", "b", "c", "d"], data=data, in_degrees=True)
+    text = good.read_bytes()
+    cases = [text, text.replace(b"\n", b"\r\n"), text.replace(b"\t", b"   ")]
+    cases += [text + b"\n\n", text.replace(b"endheader\n", b"endheader\n\n\n")]
+    cases += [_mutate(text, rng, b"\t")[1] for _ in range(300)]
+    path = tmp_path / "case.mot"
+    parsed = 0
+    for mutated in cases:
+        path.write_bytes(mutated)
+        fast = _outcome(path, fast=True)
+        assert fast == _outcome(path, fast=False), mutated
+        parsed += not isinstance(fast, str)
+    assert parsed > 30  # the comparison covered tables read, not only errors

@@ -18,6 +18,7 @@ CasADi breaks CasADi.
 from __future__ import annotations
 
 import difflib
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -150,8 +151,43 @@ def read_storage(path, *, require_in_degrees: bool = False) -> Storage:
         raise StorageFileError(text if text.startswith(str(path)) else f"{path}: {text}") from None
 
 
-def _read_storage(path: Path, require_in_degrees: bool) -> Storage:
-    lines = path.read_text(errors="replace").splitlines()
+def _fast_read(path: Path) -> tuple[list[str] | None, np.ndarray | None]:
+    """The lines up to the column labels and the numbers below them, parsed by numpy's
+    ``loadtxt`` in one pass; ``(None, None)`` when anything is unusual (no ``endheader``, no
+    labels, no rows, a cell that is not a number, a ragged row, a line separator other than a
+    newline in the header), so that the line-by-line reader names what is wrong."""
+    head: list[str] = []
+    try:
+        with path.open(errors="replace") as fh:
+            for line in fh:
+                head.append(line.rstrip("\n"))
+                if line.strip().lower() == "endheader":
+                    break
+            else:
+                return None, None
+            for line in fh:
+                head.append(line.rstrip("\n"))
+                if line.strip():
+                    break
+            else:
+                return None, None
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # no rows: the line-by-line reader says so
+                table = np.loadtxt(fh, dtype=float, comments=None, ndmin=2)
+    except (ValueError, TypeError, OverflowError):
+        return None, None
+    if table.shape[0] == 0 or any(len(line.splitlines()) > 1 for line in head):
+        return None, None
+    return head, table
+
+
+def _read_storage(path: Path, require_in_degrees: bool, *, fast: bool = True) -> Storage:
+    """The table of ``path``: its numbers parsed in one pass (:func:`_fast_read`) when
+    ``fast`` and the file is regular, otherwise line by line (the reader that names a bad
+    file's line and column; both give the same numbers)."""
+    lines, table = _fast_read(path) if fast else (None, None)
+    if table is None:
+        lines = path.read_text(errors="replace").splitlines()
     try:
         end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
     except StopIteration:
@@ -184,10 +220,10 @@ def _read_storage(path: Path, require_in_degrees: bool) -> Storage:
             "degrees"
         )
 
-    body = [(k, line) for k, line in enumerate(lines[end + 1 :], start=end + 2) if line.strip()]
-    if not body:
+    label_at = next((k for k in range(end + 1, len(lines)) if lines[k].strip()), None)
+    if label_at is None:
         raise ValueError(f"{path}: no column labels after 'endheader'")
-    label_line_no, label_line = body[0]
+    label_line_no, label_line = label_at + 1, lines[label_at]
     if "\t" in label_line:
         labels = [c.strip() for c in label_line.strip("\r\n").split("\t")]
         labels = [c for c in labels if c]
@@ -204,9 +240,48 @@ def _read_storage(path: Path, require_in_degrees: bool) -> Storage:
             f"{path}: header declares {n_declared} columns (time included) but line "
             f"{label_line_no} has {len(labels)} labels"
         )
+    rows_declared = _header_int(path, header, "nRows") or _header_int(path, header, "datarows")
 
-    rows = []
-    for line_no, line in body[1:]:
+    if table is not None:
+        if (
+            table.shape[1] != len(labels)
+            or (rows_declared is not None and rows_declared != len(table))
+            or np.any(~(np.diff(table[:, 0]) > 0))
+        ):  # the line-by-line reader names the row
+            return _read_storage(path, require_in_degrees, fast=False)
+    else:
+        table, body_line_no = _parse_rows(path, lines[label_at + 1 :], label_at + 2, labels)
+        if rows_declared is not None and rows_declared != len(table):
+            raise ValueError(
+                f"{path}: header declares {rows_declared} rows but the file has {len(table)}"
+            )
+        time = table[:, 0]
+        steps = np.diff(time)
+        if np.any(~(steps > 0)):
+            k = int(np.argmax(~(steps > 0))) + 1
+            raise ValueError(
+                f"{path}: time does not increase at data row {k + 1} (line "
+                f"{body_line_no[k]}): {float(time[k - 1])!r} then {float(time[k])!r}"
+            )
+    return Storage(
+        path=path,
+        name=name,
+        columns=tuple(labels[1:]),
+        time_s=table[:, 0],
+        data=table[:, 1:],
+        in_degrees=in_degrees,
+        header=header,
+    )
+
+
+def _parse_rows(path: Path, lines, first_line_no: int, labels) -> tuple[np.ndarray, list[int]]:
+    """The numbers of the non-blank ``lines`` (the first is line ``first_line_no`` of the file)
+    one cell at a time, and each row's line number; a ragged row or a cell that is not a number
+    raises a ValueError naming its line (and column)."""
+    rows, line_nos = [], []
+    for line_no, line in enumerate(lines, start=first_line_no):
+        if not line.strip():
+            continue
         cells = line.split()
         if len(cells) != len(labels):
             raise ValueError(
@@ -222,29 +297,8 @@ def _read_storage(path: Path, require_in_degrees: bool) -> Storage:
                     raise ValueError(
                         f"{path}: line {line_no}, column {label!r}: {c!r} is not a number"
                     ) from None
-    rows_declared = _header_int(path, header, "nRows") or _header_int(path, header, "datarows")
-    if rows_declared is not None and rows_declared != len(rows):
-        raise ValueError(
-            f"{path}: header declares {rows_declared} rows but the file has {len(rows)}"
-        )
-    table = np.array(rows, dtype=float).reshape(len(rows), len(labels))
-    time = table[:, 0]
-    steps = np.diff(time)
-    if np.any(~(steps > 0)):
-        k = int(np.argmax(~(steps > 0))) + 1
-        raise ValueError(
-            f"{path}: time does not increase at data row {k + 1} (line {body[k + 1][0]}): "
-            f"{float(time[k - 1])!r} then {float(time[k])!r}"
-        )
-    return Storage(
-        path=path,
-        name=name,
-        columns=tuple(labels[1:]),
-        time_s=time,
-        data=table[:, 1:],
-        in_degrees=in_degrees,
-        header=header,
-    )
+        line_nos.append(line_no)
+    return np.array(rows, dtype=float).reshape(len(rows), len(labels)), line_nos
 
 
 def write_sto(
