@@ -39,6 +39,7 @@ from hipocp.contact import facesum
 from hipocp.contact.foundation import Cartilage, contact_state
 from hipocp.contact.inverse import ContactOnlySolver, contact_only_solver
 from hipocp.model import Model, MuscleSet
+from hipocp.newton import KKTFunction, kkt_function
 from hipocp.objectives import Context, Term, check_terms
 from hipocp.trial import InstantLoads
 
@@ -87,6 +88,7 @@ class SolverOptions:
     graph: str = "MX"
     qp: bool = True
     contact_derivatives: str = "hand"
+    newton: bool = True
 
     def __post_init__(self):
         if self.contact_derivatives not in ("hand", "ad"):
@@ -357,6 +359,7 @@ class InstantNLP:
     body_weight_n: float
     aux_bounds: tuple[tuple[float, float, slice], ...] = ()
     quadratic: QuadraticForm | None = None
+    newton: KKTFunction | None = None
 
     def is_qp(self, p: np.ndarray) -> bool:
         """Whether the instant of parameters ``p`` is a convex QP to solve with qpOASES
@@ -614,6 +617,7 @@ def build_instant_nlp(
         reserve_extra = S.zeros(n_extra)
 
     # contact
+    hand = None  # (placeholder, K / h) of the contact force with hand-written derivatives
     if coupled:
         pressures, f_contact, m_contact = contact_state(
             cartilage, u, thickness=thickness, k_aggregate=k_agg
@@ -621,7 +625,8 @@ def build_instant_nlp(
         if options.contact_derivatives == "hand" and facesum.supported(cartilage):
             # K / h with h as contact_state scales it (the same bits for a shared NLP)
             scale = k_agg / (cartilage.thickness_m * (thickness / cartilage.thickness_m))
-            f_contact = scale * facesum.contact_force_function(cartilage)(u)
+            hand = (S.sym("contact_force", 3), scale)
+            f_contact = hand[0]  # replaced by scale * G(u) below
     else:
         pressures, f_contact, m_contact = None, reaction_bw * bw, S.zeros(3)
 
@@ -693,7 +698,15 @@ def build_instant_nlp(
         ubg.append(np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy())
 
     x, p = ca.vertcat(*x_blocks), ca.vertcat(*p_blocks)
-    nlp = {"x": x, "p": p, "f": objective, "g": ca.vertcat(*g)}
+    g = ca.vertcat(*g)
+    lbg, ubg = np.concatenate(lbg), np.concatenate(ubg)
+    newton = None
+    if hand is not None:
+        force = hand[1] * facesum.contact_force_function(cartilage)(u)
+        if options.newton and options.graph == "MX" and np.array_equal(lbg, ubg):
+            newton = _newton_kkt(x, p, objective, g, hand, cartilage, u_mm, sl_u, bw)
+        g = ca.substitute(g, hand[0], force)
+    nlp = {"x": x, "p": p, "f": objective, "g": g}
     quadratic = None
     if not coupled and options.qp:  # rigid: equilibrium linear in the unknowns
         quadratic = quadratic_form(objective, nlp["g"], x, p)
@@ -724,11 +737,40 @@ def build_instant_nlp(
         options=options,
         layout=layout,
         solvers=solvers,
-        lbg=np.concatenate(lbg),
-        ubg=np.concatenate(ubg),
+        lbg=lbg,
+        ubg=ubg,
         term_values=term_values,
         contact_solver=contact_solver,
         body_weight_n=bw,
         aux_bounds=tuple(aux_bounds),
         quadratic=quadratic,
+        newton=newton,
+    )
+
+
+def _newton_kkt(x, p, objective, g, hand, cartilage, u_mm, sl_u, bw) -> KKTFunction:
+    """The KKT parts of the coupled NLP for :func:`hipocp.newton.active_set_newton`, with the
+    contact force's Jacobian and Hessian term by hand (:func:`hipocp.contact.facesum.
+    contact_parts`): the force enters the first three constraints (force equilibrium, in BW)
+    as ``K / h * G(u)``, ``u`` in mm in the unknowns."""
+    placeholder, scale = hand
+    lam = ca.MX.sym("lam_g", g.numel())
+    parts = facesum.contact_parts(cartilage)(u_mm * 1e-3, lam[:3])
+    rows = ca.DM.zeros(g.numel(), 3)
+    rows[:3, :3] = ca.DM.eye(3)
+    cols = ca.DM.zeros(3, x.numel())
+    cols[:, sl_u] = ca.DM.eye(3)
+    rows, cols = ca.sparsify(rows), ca.sparsify(cols)
+    jac = rows @ (scale * 1e-3 / bw * parts[1]) @ cols
+    hess = cols.T @ (scale * 1e-6 / bw * parts[2]) @ cols
+    return kkt_function(
+        x,
+        p,
+        objective,
+        g,
+        lam,
+        placeholder=placeholder,
+        value=scale * parts[0],
+        extra_jacobian=jac,
+        extra_hessian=hess,
     )

@@ -14,6 +14,7 @@ from hipocp.contact.foundation import contact_report
 from hipocp.equilibrium import equilibrium_residuals, hip_muscle_moments, net_joint_moments
 from hipocp.errors import check_interrupt, interruptible
 from hipocp.muscles.ligaments import ligament_forces
+from hipocp.newton import active_set_newton
 from hipocp.nlp import InstantNLP, build_instant_nlp, translation_bounds_mm
 from hipocp.problem import Problem
 from hipocp.results import InstantRecord, Results
@@ -357,12 +358,37 @@ def _solve_instant(nlp: InstantNLP, pk, lbx, ubx, start):
         if stats["success"]:
             status = f"solution off the constraints by {violation:.1e}"
         qp_failure = f"qpOASES: {status}, then Ipopt"
+    newton_steps = 0
+    if start is not None and nlp.newton is not None:
+        opts = nlp.options
+        result = active_set_newton(
+            nlp.newton,
+            pk,
+            start,
+            lbx=lbx,
+            ubx=ubx,
+            b=nlp.lbg,
+            tol=opts.tol,
+            constr_tol=1e-3 * min(opts.force_tol_bw, opts.moment_tol_bwm),
+        )
+        if result.success:
+            sol = {"x": result.x, "lam_x": result.lam_x, "lam_g": result.lam_g, "g": result.g}
+            stats = {
+                "success": True,
+                "return_status": f"Newton: {result.status}",
+                "iter_count": result.iterations,
+            }
+            return sol, stats, ""
+        newton_steps = result.iterations
+        qp_failure = f"Newton: {result.status}, then Ipopt"
     if start is not None:
         solver, args = nlp.warm, {"x0": start[0], "lam_x0": start[1], "lam_g0": start[2]}
     else:
         solver, args = nlp.cold, {"x0": _initial_guess(nlp)}
     sol = solver(**data, **args)
-    return sol, solver.stats(), qp_failure
+    stats = dict(solver.stats())
+    stats["iter_count"] += newton_steps
+    return sol, stats, qp_failure
 
 
 def _ligament_resultant(ligaments, loads, u) -> np.ndarray:

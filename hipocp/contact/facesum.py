@@ -35,6 +35,17 @@ CasADi's automatic derivatives of the same graph sweep it forwards and backwards
 direction. :func:`contact_force_function` gives :math:`G` with these as its custom Jacobian and
 the Jacobian's custom Jacobian, which is what the NLP's constraint Jacobian and Hessian of the
 Lagrangian are made of (``docs/speed.md``).
+
+A Newton step needs the tensor only contracted with the multipliers :math:`\lambda` of the
+three force equations,
+
+.. math::
+
+    \sum_a \lambda_a \frac{\partial^2 G_a}{\partial u \partial u} = \lambda v^T + v \lambda^T
+        + (\lambda \cdot v) I - \sum_i \mu_i (\lambda \cdot e_i) e_i e_i^T,
+
+six sums over the faces instead of ten: :func:`contact_parts` gives it with :math:`G` and its
+Jacobian from one evaluation of the face geometry (:mod:`hipocp.newton`).
 """
 
 from __future__ import annotations
@@ -143,3 +154,54 @@ def contact_force_function(cartilage: Cartilage, *, name: str = "contact_g") -> 
     hess = ca.Function(f"jac_jac_{name}", [uh, gh, jh], [tensor, ca.MX.zeros(9, 3)])
     jac = ca.Function(f"jac_{name}", [uj, gj], [jac_expr], opts | {"custom_jacobian": hess})
     return ca.Function(name, [u], [g_expr], opts | {"custom_jacobian": jac})
+
+
+def contact_parts(cartilage: Cartilage, *, name: str = "contact_parts") -> ca.Function:
+    r""":math:`G(u)`, its Jacobian and the Hessian of :math:`\lambda^T G(u)` as one CasADi
+    Function of ``u`` (m, 3 x 1) and ``lam`` (3 x 1), from one evaluation of the faces.
+
+    The same numbers as :func:`contact_force_function`'s output, custom Jacobian and tensor
+    contracted with ``lam``, to rounding (``tests/test_facesum.py``).
+
+    Raises
+    ------
+    ValueError
+        If the cartilage has the log law or a non-spherical head (:func:`supported`).
+    """
+    if not supported(cartilage):
+        raise ValueError(
+            f"cartilage {cartilage.name!r}: hand-written contact derivatives need the linear "
+            f"law and a spherical head (law {cartilage.law!r}, spherical {cartilage.spherical})"
+        )
+    w0, offset, kappa, c = _faces(cartilage)
+    eps2 = float(cartilage.smoothing_m) ** 2
+    OFF, KAP, C = ca.DM(offset).T, ca.DM(kappa).T, ca.DM(c).T
+    u, lam = ca.MX.sym("u", 3), ca.MX.sym("lam", 3)
+    rel = [ca.DM(w0[a]).T - u[a] for a in range(3)]  # 1 x F each
+    rho = ca.sqrt(rel[0] ** 2 + rel[1] ** 2 + rel[2] ** 2)
+    d = OFF - KAP * rho
+    root = ca.sqrt(d**2 + eps2)
+    q = 0.5 * (d + root)
+    alpha = C * q / rho
+    beta = C * KAP * 0.5 * (1 + d / root) + alpha
+    g = ca.vertcat(*[-ca.sum2(alpha * rel[a]) for a in range(3)])
+    b2 = beta / rho**2
+    vrow = [b2 * rel[a] for a in range(3)]
+    v = ca.vertcat(*[ca.sum2(vrow[a]) for a in range(3)])
+    mu = (C * KAP**2 * (0.5 * eps2 / root**3) + 3 * beta / rho) / rho**3
+    lam_e = lam[0] * rel[0] + lam[1] * rel[1] + lam[2] * rel[2]
+    w = mu * lam_e
+    entries = {}
+    for a in range(3):
+        for b in range(a, 3):
+            entries[a, b] = (ca.sum2(vrow[a] * rel[b]), ca.sum2(w * rel[a] * rel[b]))
+    sum_alpha = ca.sum2(alpha)
+    jac = ca.blockcat(
+        [
+            [(sum_alpha if a == b else 0) - entries[min(a, b), max(a, b)][0] for b in range(3)]
+            for a in range(3)
+        ]
+    )
+    hess = lam @ v.T + v @ lam.T + ca.dot(lam, v) * ca.MX.eye(3)
+    hess -= ca.blockcat([[entries[min(a, b), max(a, b)][1] for b in range(3)] for a in range(3)])
+    return ca.Function(name, [u, lam], [g, jac, hess], ["u", "lam"], ["g", "jac", "hess"])

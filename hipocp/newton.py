@@ -1,0 +1,230 @@
+r"""A primal-dual active-set Newton method for an NLP with equality constraints and simple bounds.
+
+The warm-started instants of the coupled NLP (``docs/formulation.md``, section 8) solve
+
+.. math::
+
+    \min_x f(x) \quad \text{s.t.} \quad g(x) = b, \quad l \le x \le h
+
+from the previous instant's primal-dual solution, a few Newton steps away. Ipopt needs about six
+barrier iterations per instant there, each with its own set-up; this method takes the
+semismooth Newton steps of the KKT conditions (the primal-dual active-set method of
+Hintermüller, Ito & Kunisch 2002, SIAM J Optim 13:865-888, applied to the NLP's Lagrangian):
+with the bound multipliers :math:`z` (CasADi's ``lam_x``: positive at an upper bound, negative
+at a lower one) and :math:`c > 0`, the bounds predicted active are
+
+.. math::
+
+    A^+ = \{i : z_i + c (x_i - h_i) > 0\}, \qquad A^- = \{i : z_i + c (x_i - l_i) < 0\},
+
+those variables are set to their bounds, the others' multipliers to zero, and the Newton step of
+:math:`\nabla f + J^T \lambda + z = 0`, :math:`g = b` on the free variables :math:`I` solves
+
+.. math::
+
+    \begin{pmatrix} H_{II} & J_I^T \\ J_I & 0 \end{pmatrix}
+    \begin{pmatrix} \Delta x_I \\ \lambda^+ \end{pmatrix} =
+    -\begin{pmatrix} \nabla f_I + H_{IA} \Delta x_A \\ g - b + J_A \Delta x_A \end{pmatrix},
+    \qquad z^+_A = -(\nabla f + H \Delta x + J^T \lambda^+)_A,
+
+with :math:`H` the Hessian of the Lagrangian and :math:`J` the constraint Jacobian at the
+current point. It stops when a point's active set is the one predicted at the point before,
+its multipliers have the signs of their bounds, every free variable lies within its bounds and
+the stationarity and constraint residuals are below the tolerances; it gives up (and the
+caller hands the instant to Ipopt) on a singular step, a non-finite value or after
+``max_iter`` steps. At the solution the active set is exact (a force at zero is zero, not
+Ipopt's barrier distance from it), so the solution agrees with Ipopt's to Ipopt's tolerance
+(``docs/speed.md``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+
+def kkt_function(
+    x, p, f, g, lam, *, placeholder=None, value=None, extra_jacobian=None, extra_hessian=None
+) -> KKTFunction:
+    r"""The gradient, constraints, Jacobian and Hessian of the Lagrangian :math:`f + \lambda^T
+    g` (CasADi expressions of the symbols ``x`` and ``p``; ``lam`` the multipliers' symbol)
+    as one Function of ``(x, p, lam)``.
+
+    ``g`` may hold a ``placeholder`` symbol for a term whose value is ``value`` and whose
+    derivatives are written by hand: the automatic derivatives are taken with the placeholder
+    held fixed, ``extra_jacobian`` and ``extra_hessian`` (matrices, n_g x n_x and n_x x n_x) are
+    added to them, and ``value`` replaces the placeholder everywhere.
+    """
+    grad, g, jac, hess = _automatic_parts(x, p, f, g, lam, placeholder)
+    if placeholder is not None:
+        grad, g, jac, hess = ca.substitute([grad, g, jac, hess], [placeholder], [value])
+    if extra_jacobian is not None:
+        jac = jac + extra_jacobian
+    if extra_hessian is not None:
+        hess = hess + ca.triu(extra_hessian)
+    flat = ca.vertcat(grad, g, jac.nz[:], hess.nz[:])
+    fn = ca.Function("kkt_parts", [x, p, lam], [flat])
+    jr, jc = jac.sparsity().get_triplet()
+    hr, hc = hess.sparsity().get_triplet()
+    return KKTFunction(
+        fn=fn,
+        n_x=int(x.numel()),
+        n_g=int(g.numel()),
+        jac_index=(np.asarray(jr), np.asarray(jc)),
+        hess_index=(np.asarray(hr), np.asarray(hc)),
+    )
+
+
+_DERIVATIVES: OrderedDict[str, ca.Function] = OrderedDict()
+"""Scalar derivative Functions by a digest of the graph they differentiate (a few recent ones:
+a study builds an NLP per sampled cartilage, whose equilibrium graph is the same)."""
+
+
+def _automatic_parts(x, p, f, g, lam, placeholder):
+    """Gradient, constraints, Jacobian and upper triangle of the Hessian of the Lagrangian by
+    CasADi's automatic derivatives.
+
+    An MX graph is expanded to scalar operations where it can be, and differentiated as such:
+    the derivatives are an SX Function called from the MX graph (55 000 scalar operations for
+    the default's muscles, evaluated in 0.18 ms, against about 0.3 ms for the MX derivatives of
+    their matrix operations). Differentiating takes about 45 ms; the Function is kept for the
+    next graph of the same digest (the serialised MX graph: every constant in it)."""
+    if not isinstance(x, ca.MX):
+        return _plain_parts(x, f, g, lam)
+    inputs = [x, p] + ([] if placeholder is None else [placeholder])
+    base = ca.Function("kkt_base", inputs, [f, g])
+    key = hashlib.sha1(base.serialize().encode()).hexdigest()
+    fn = _DERIVATIVES.get(key)
+    if fn is None:
+        try:
+            base = base.expand()
+        except RuntimeError:  # an operation without a scalar form: keep the MX graph
+            return _plain_parts(x, f, g, lam)
+        sx = [ca.SX.sym(f"in{i}", a.sparsity()) for i, a in enumerate(inputs)]
+        sx_lam = ca.SX.sym("lam_g", lam.sparsity())
+        fs, gs = base(*sx)
+        fn = ca.Function("kkt_automatic", [*sx, sx_lam], _plain_parts(sx[0], fs, gs, sx_lam))
+        _DERIVATIVES[key] = fn
+        while len(_DERIVATIVES) > 8:
+            _DERIVATIVES.popitem(last=False)
+    return fn(*inputs, lam)
+
+
+def _plain_parts(x, f, g, lam):
+    jac = ca.jacobian(g, x)
+    hess = ca.triu(ca.hessian(f + ca.dot(lam, g), x)[0])
+    return ca.gradient(f, x), g, jac, hess
+
+
+@dataclass(frozen=True)
+class KKTFunction:
+    """A Function of ``(x, p, lam_g)`` giving ``[grad f; g; nonzeros of J; nonzeros of
+    triu(H)]`` in one vector, and the positions of the nonzeros."""
+
+    fn: ca.Function
+    n_x: int
+    n_g: int
+    jac_index: tuple[np.ndarray, np.ndarray]
+    hess_index: tuple[np.ndarray, np.ndarray]
+
+    def __call__(self, x, p, lam):
+        """Dense ``(grad_f, g, J, H)`` at a point (numpy)."""
+        v = np.asarray(self.fn(x, p, lam)).ravel()
+        n, m = self.n_x, self.n_g
+        jac = np.zeros((m, n))
+        jac[self.jac_index] = v[n + m : n + m + len(self.jac_index[0])]
+        hess = np.zeros((n, n))
+        hv = v[n + m + len(self.jac_index[0]) :]
+        hess[self.hess_index] = hv
+        hess[self.hess_index[::-1]] = hv
+        return v[:n], v[n : n + m], jac, hess
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    """The end point of :func:`active_set_newton` and how it ended."""
+
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    g: np.ndarray
+    success: bool
+    iterations: int
+    status: str
+
+
+def active_set_newton(
+    kkt: KKTFunction,
+    p: np.ndarray,
+    start: tuple[np.ndarray, np.ndarray, np.ndarray],
+    *,
+    lbx: np.ndarray,
+    ubx: np.ndarray,
+    b: np.ndarray,
+    tol: float,
+    constr_tol: float,
+    c: float = 1.0,
+    max_iter: int = 12,
+) -> NewtonResult:
+    """Solve ``min f(x) s.t. g(x) = b, lbx <= x <= ubx`` by primal-dual active-set Newton
+    steps from ``start = (x, lam_x, lam_g)`` (module docstring).
+
+    ``tol`` bounds the stationarity residual ``|grad f + J' lam_g + lam_x|`` and
+    ``constr_tol`` the constraint residual ``|g - b|`` (max norms, in the NLP's scaled units).
+    ``iterations`` counts the Newton steps taken.
+    """
+    x, z, lam = (np.array(a, dtype=float).ravel() for a in start)
+    n = len(x)
+    lower, upper = np.isfinite(lbx), np.isfinite(ubx)
+    predicted = None
+    for it in range(max_iter + 1):
+        grad, g, jac, hess = kkt(x, p, lam)
+        r = g - b
+        if not (np.all(np.isfinite(grad)) and np.all(np.isfinite(hess))):
+            return NewtonResult(x, z, lam, g, False, it, "non-finite derivatives")
+        up = upper & (z + c * (x - ubx) > 0)
+        lo = lower & (z + c * (x - lbx) < 0)
+        active = up | lo
+        if predicted is not None and np.array_equal(active, predicted):
+            free = ~active
+            stationarity = np.abs(grad + jac.T @ lam + z).max()
+            inside = np.all(x[free] >= lbx[free]) and np.all(x[free] <= ubx[free])
+            if stationarity <= tol and np.abs(r).max() <= constr_tol and inside:
+                return NewtonResult(x, z, lam, g, True, it, "converged")
+        if it == max_iter:
+            break
+        predicted = active
+        free = ~active
+        dx = np.zeros(n)
+        dx[up] = ubx[up] - x[up]
+        dx[lo] = lbx[lo] - x[lo]
+        n_free = int(free.sum())
+        m = len(r)
+        kkt_matrix = np.zeros((n_free + m, n_free + m))
+        jac_free = jac[:, free]
+        kkt_matrix[:n_free, :n_free] = hess[np.ix_(free, free)]
+        kkt_matrix[:n_free, n_free:] = jac_free.T
+        kkt_matrix[n_free:, :n_free] = jac_free
+        rhs = np.concatenate(
+            [
+                -grad[free] - hess[np.ix_(free, active)] @ dx[active],
+                -r - jac[:, active] @ dx[active],
+            ]
+        )
+        try:
+            step = np.linalg.solve(kkt_matrix, rhs)
+        except np.linalg.LinAlgError:
+            return NewtonResult(x, z, lam, g, False, it, "singular Newton system")
+        if not np.all(np.isfinite(step)):
+            return NewtonResult(x, z, lam, g, False, it, "non-finite Newton step")
+        dx[free] = step[:n_free]
+        lam = step[n_free:]
+        z = np.zeros(n)
+        z[active] = -(grad + hess @ dx + jac.T @ lam)[active]
+        x = x + dx
+        x[up], x[lo] = ubx[up], lbx[lo]  # exactly at the bounds
+    return NewtonResult(x, z, lam, g, False, max_iter, f"no convergence in {max_iter} steps")
