@@ -66,7 +66,7 @@ def kkt_function(
         jac = jac + extra_jacobian
     if extra_hessian is not None:
         hess = hess + ca.triu(extra_hessian)
-    flat = ca.vertcat(grad, g, jac.nz[:], hess.nz[:])
+    flat = ca.vertcat(grad, g, ca.vec(jac.nz[:]), ca.vec(hess.nz[:]))
     fn = ca.Function("kkt_parts", [x, p, lam], [flat])
     jr, jc = jac.sparsity().get_triplet()
     hr, hc = hess.sparsity().get_triplet()
@@ -74,8 +74,8 @@ def kkt_function(
         fn=fn,
         n_x=int(x.numel()),
         n_g=int(g.numel()),
-        jac_index=(np.asarray(jr), np.asarray(jc)),
-        hess_index=(np.asarray(hr), np.asarray(hc)),
+        jac_index=(np.asarray(jr, dtype=int), np.asarray(jc, dtype=int)),
+        hess_index=(np.asarray(hr, dtype=int), np.asarray(hc, dtype=int)),
     )
 
 

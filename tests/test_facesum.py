@@ -51,7 +51,14 @@ def test_force_jacobian_and_hessian_match_automatic_derivatives(kind):
     args = (1.3 * cart.translation_guess(), 1.1 * cart.thickness_m, cart.aggregate_modulus_pa)
     loaded = contact_state(cart, args[0], smooth=False)[0] > 0
     assert 10 < loaded.sum() < cart.n_faces  # some faces loaded, others not
-    for a, b in zip(outputs(force_ad)(*args), outputs(force_hand)(*args), strict=True):
+    expected = outputs(force_ad)(*args)
+    for a, b in zip(expected, outputs(force_hand)(*args), strict=True):
+        a, b = np.asarray(a), np.asarray(b)
+        np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-12 * np.abs(a).max())
+    # the same three from one evaluation of the faces, the tensor contracted with the weights
+    scale = args[2] / args[1]
+    parts = facesum.contact_parts(cart)(args[0], scale * weights)
+    for a, b in zip(expected, (scale * parts[0], scale * parts[1], parts[2]), strict=True):
         a, b = np.asarray(a), np.asarray(b)
         np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-12 * np.abs(a).max())
 
@@ -64,7 +71,7 @@ def test_unsupported_cartilage_is_refused():
 
 
 def test_coupled_solve_is_the_same_with_either_derivatives():
-    problem = default_problem(n_instants=6)
+    problem = default_problem(n_instants=6).with_options(newton=False)  # Ipopt at every instant
     hand = solve(problem, progress=False)
     auto = solve(problem.with_options(contact_derivatives="ad"), progress=False)
     assert hand.solved.all() and auto.solved.all()
