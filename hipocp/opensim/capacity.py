@@ -159,8 +159,9 @@ def _degroote(props: dict):
     return (active, passive, degroote.force_velocity, tendon), 0.0
 
 
-def read_muscle_curves(path, names=None) -> dict[str, MuscleCurves]:
-    """The capacity curves of the muscles of an ``.osim`` file (``names``: only these).
+def read_muscle_curves(path, names=None, *, root=None) -> dict[str, MuscleCurves]:
+    """The capacity curves of the muscles of an ``.osim`` file (``names``: only these;
+    ``root``: the file's XML already parsed, :func:`hipocp.opensim.parse.osim_root`).
 
     Raises
     ------
@@ -171,7 +172,8 @@ def read_muscle_curves(path, names=None) -> dict[str, MuscleCurves]:
     path = Path(path)
     wanted = None if names is None else set(names)
     out: dict[str, MuscleCurves] = {}
-    root = ET.parse(path).getroot()
+    if root is None:
+        root = ET.parse(path).getroot()
     forceset = root.find(".//ForceSet/objects")
     for el in forceset if forceset is not None else ():
         name = el.get("name", "")

@@ -89,8 +89,20 @@ def _standard_axes(kind: str, coords: tuple[str, ...]) -> tuple[TransformAxis, .
     return tuple(fill(rotations, "rotation") + fill(translations, "translation"))
 
 
-def read_osim(path) -> OsimModel:
+def osim_root(path) -> ET.Element:
+    """The root element of an ``.osim`` file's XML (a ValueError naming the file when it is not
+    well-formed); pass it to :func:`read_osim` and
+    :func:`hipocp.opensim.capacity.read_muscle_curves` to parse the file once."""
+    try:
+        return ET.parse(path).getroot()
+    except ET.ParseError as err:
+        raise ValueError(f"{path}: not well-formed XML ({err})") from None
+
+
+def read_osim(path, *, root: ET.Element | None = None) -> OsimModel:
     """Read an OpenSim model file (OpenSim 4 layout, or the OpenSim 3 layout).
+
+    ``root``: the file's XML already parsed (:func:`osim_root`), or ``None`` to parse it.
 
     Raises
     ------
@@ -99,10 +111,8 @@ def read_osim(path) -> OsimModel:
         wrap object type that is not supported, and for missing or malformed properties.
     """
     path = Path(path)
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as err:
-        raise ValueError(f"{path}: not well-formed XML ({err})") from None
+    if root is None:
+        root = osim_root(path)
     model_el = root.find("Model") if root.tag == "OpenSimDocument" else root
     if model_el is None or model_el.tag != "Model":
         raise ValueError(f"{path}: no <Model> element; not an OpenSim model")

@@ -41,12 +41,12 @@ stance of a trial with several); every stance found is logged and kept in :class
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from hipocp.equilibrium import cross3, dalembert_loads
+from hipocp.equilibrium import cross3
 from hipocp.model import MuscleSet
 from hipocp.opensim.capacity import (
     CAPACITY_FLOOR,
@@ -65,8 +65,8 @@ from hipocp.opensim.kinematics import (
     body_poses,
     coordinates_from_storage,
     read_osim,
-    segment_com,
 )
+from hipocp.opensim.parse import osim_root
 from hipocp.opensim.resample import NotAKnotSpline
 from hipocp.trial import InstantLoads, StanceLoads
 from hipocp.vocab import GRAVITY_M_S2
@@ -288,7 +288,8 @@ def opensim_stance(
     if equilibrium not in ("hip", "leg"):
         raise ValueError(f"equilibrium must be 'hip' or 'leg', got {equilibrium!r}")
     model_path, kinematics_path = Path(model_path), Path(kinematics_path)
-    osim = read_osim(model_path)
+    xml_root = osim_root(model_path)  # parsed once for the model and the muscles' curves
+    osim = read_osim(model_path, root=xml_root)
     femur, leg = _leg_bodies(osim, side)
     hip_joint = osim.joint(f"hip_{side}")
     pelvis_body = hip_joint.parent.body
@@ -398,7 +399,7 @@ def opensim_stance(
     f0 = np.array([osim.muscle(m).max_isometric_force for m in muscles])
     capacity = None
     if muscle_physiology:
-        curves = read_muscle_curves(model_path, muscles)
+        curves = read_muscle_curves(model_path, muscles, root=xml_root)
 
         def q_at(t):  # coordinates absent from the kinematics stay where q_frames has them
             values = {c: np.full(len(t), v[0]) for c, v in q_frames.items()}
@@ -431,101 +432,85 @@ def opensim_stance(
         lig_set = _osim_ligaments(
             osim, ligaments, femur, pelvis_body, hip_joint, mirror, ligament_slack
         )
-    loads, applied_frames = [], []
     n_hip = len(hip_muscles)  # the first elements of ``muscles``
-    proximal_frames = np.stack([crossing[name][0] for name in hip_muscles], axis=1)  # (F, H, 3)
-    distal_frames = np.stack([crossing[name][1] for name in hip_muscles], axis=1)
+    n_f = len(times)
+    # every frame at once, as the pelvis frame sees it: T = D R_p^T (D the mirror)
+    r_pelvis, o_pelvis = frame_poses[pelvis_body]
+    r_p = r_pelvis @ hip_joint.parent.rotation
+    hjc = r_pelvis @ hip_joint.parent.translation + o_pelvis  # (F, 3), ground
+
+    def to_pelvis(x):  # (F, ..., 3) in ground, each frame's in its pelvis frame
+        return _apply(to_pelvis_frame, np.asarray(x) - (hjc if np.ndim(x) == 2 else hjc[:, None]))
+
+    to_pelvis_frame = mirror @ np.swapaxes(r_p, -1, -2)
     grf_frames = np.column_stack([np.interp(times, grf_store.time_s, v) for v in grf_filtered.T])
+    f_g, p_g, m_g = grf_frames[:, :3], grf_frames[:, 3:6], grf_frames[:, 6:9]
+    segment_coms = {
+        b: _apply(frame_poses[b][0], osim.bodies[b].mass_center) + frame_poses[b][1] for b in leg
+    }
+    com = sum(osim.bodies[b].mass * segment_coms[b] for b in leg) / leg_mass
+    gravity = np.array([0.0, -GRAVITY_M_S2 * leg_mass, 0.0])
+    pelvis_pts, leg_pts = np.zeros((n_f, 3, len(muscles))), np.zeros((n_f, 3, len(muscles)))
+    for side_of_hip, points in ((0, pelvis_pts), (1, leg_pts)):  # the hip-crossing segments
+        at = np.stack([crossing[m][side_of_hip] for m in hip_muscles], axis=1)  # (F, H, 3)
+        points[:, :, :n_hip] = np.swapaxes(to_pelvis(at), -1, -2)
+    applied = [(force.applied_to_body, p_g, f_g, m_g)]  # (body, point, force, moment), ground
+    for b in leg:
+        weight = osim.bodies[b].mass * np.array([0, -GRAVITY_M_S2, 0])
+        applied.append((b, segment_coms[b], np.broadcast_to(weight, (n_f, 3)), np.zeros((n_f, 3))))
+    f_in = m_couple = None
+    if inertia:
+        f_ground, m_ground, per_body = _inertial_loads(osim, dynamics, frame_poses, hjc)
+        f_in = _apply(to_pelvis_frame, f_ground)
+        m_couple = axial * _apply(to_pelvis_frame, m_ground - _cross(com - hjc, f_ground))
+        applied += [(b, segment_coms[b], fb, mb) for b, (fb, mb) in per_body.items()]
+    generalised = _generalised_loads(motions, applied) if extra else None
+    hip = np.column_stack(
+        [
+            q_frames.get(f"hip_{a}_{side}", np.full(n_f, np.nan))
+            for a in ("flexion", "adduction", "rotation")
+        ]
+    )
+    grf_n, cop_m = _apply(to_pelvis_frame, f_g), to_pelvis(p_g)
+    free_moment = axial * _apply(to_pelvis_frame, m_g)
+    leg_weight, leg_com = _apply(to_pelvis_frame, gravity), to_pelvis(com)
+    femur_rotation = to_pelvis_frame @ frame_poses[femur][0] @ mirror
+    lig_femur = None
+    if lig_set is not None:  # (F, 3, L): the femur attachments in the pelvis frame
+        r_f, o_f = frame_poses[femur]
+        at = np.einsum("fij,jl->fli", r_f, lig_set.femur_points_m) + o_f[:, None]
+        lig_femur = np.swapaxes(to_pelvis(at), -1, -2)
+    loads = []
     for i_t, t in enumerate(times):
-        coords = {c: float(v[i_t]) for c, v in q_frames.items()}
-        g = grf_frames[i_t]
-        f_g, p_g, m_g = g[:3], g[3:6], g[6:9]
-        poses = {b: (r[i_t], p[i_t]) for b, (r, p) in frame_poses.items()}
-        r_pelvis_body, o_pelvis_body = poses[pelvis_body]
-        r_p = r_pelvis_body @ hip_joint.parent.rotation
-        hjc = r_pelvis_body @ hip_joint.parent.translation + o_pelvis_body
-
-        def to_pelvis(x, r_p=r_p, hjc=hjc):
-            return mirror @ r_p.T @ (np.asarray(x) - hjc)
-
-        def vector(v, r_p=r_p):
-            return mirror @ r_p.T @ v
-
-        def moment(m, r_p=r_p):
-            return axial * (mirror @ r_p.T @ m)
-
-        pelvis_pts, leg_pts = np.zeros((3, len(muscles))), np.zeros((3, len(muscles)))
-        to_pelvis_frame = mirror @ r_p.T  # the hip-crossing elements' points, all at once
-        pelvis_pts[:, :n_hip] = to_pelvis_frame @ (proximal_frames[i_t] - hjc).T
-        leg_pts[:, :n_hip] = to_pelvis_frame @ (distal_frames[i_t] - hjc).T
-        com = sum(osim.bodies[b].mass * segment_com(osim, b, poses) for b in leg) / leg_mass
-        gravity = np.array([0.0, -GRAVITY_M_S2 * leg_mass, 0.0])
         f_max, f_min, f_passive = f0.copy(), None, None
         if capacity is not None:
             passive = capacity.passive_n[i_t] if passive_force else np.zeros(len(muscles))
             f_max = passive + capacity.active_max_n[i_t]
             f_min = passive + capacity.min_activation * capacity.active_max_n[i_t]
             f_passive = passive if passive_force else None
-        f_in = m_couple = None
-        applied = [(force.applied_to_body, p_g, f_g, m_g)]
-        applied += [
-            (
-                b,
-                segment_com(osim, b, poses),
-                osim.bodies[b].mass * np.array([0, -GRAVITY_M_S2, 0]),
-                np.zeros(3),
-            )
-            for b in leg
-        ]
-        if inertia:
-            dyn = {b: tuple(a[i_t] for a in v) for b, v in dynamics.items()}
-            f_ground, m_ground, per_body = _inertial_loads(osim, dyn, poses, hjc)
-            f_in = vector(f_ground)
-            m_couple = moment(m_ground - cross3(com - hjc, f_ground))
-            applied += [
-                (b, segment_com(osim, b, poses), fb, mb) for b, (fb, mb) in per_body.items()
-            ]
-        extra_arms = extra_loads = None
-        if extra:
-            extra_arms = geometry.moment_arms_m[i_t].T
-            extra_loads = np.zeros(len(extra))  # over all frames at once, below
-            applied_frames.append(applied)
-        hip = np.array(
-            [coords.get(f"hip_{a}_{side}", np.nan) for a in ("flexion", "adduction", "rotation")]
-        )
         loads.append(
             InstantLoads(
                 time_s=float(t),
-                pelvis_points_m=pelvis_pts,
-                leg_points_m=leg_pts,
-                grf_n=vector(f_g),
-                cop_m=to_pelvis(p_g),
-                free_moment_nm=moment(m_g),
-                leg_weight_n=vector(gravity),
-                leg_com_m=to_pelvis(com),
-                femur_rotation=mirror @ r_p.T @ poses[femur][0] @ mirror,
-                hip_rad=hip,
+                pelvis_points_m=pelvis_pts[i_t],
+                leg_points_m=leg_pts[i_t],
+                grf_n=grf_n[i_t],
+                cop_m=cop_m[i_t],
+                free_moment_nm=free_moment[i_t],
+                leg_weight_n=leg_weight[i_t],
+                leg_com_m=leg_com[i_t],
+                femur_rotation=femur_rotation[i_t],
+                hip_rad=hip[i_t],
                 f_max_n=f_max,
                 f_min_n=f_min,
                 f_passive_n=f_passive,
-                extra_arms_m=extra_arms,
-                extra_loads_nm=extra_loads,
-                inertial_force_n=f_in,
-                inertial_couple_nm=m_couple,
+                extra_arms_m=geometry.moment_arms_m[i_t].T if extra else None,
+                extra_loads_nm=generalised[i_t] if extra else None,
+                inertial_force_n=None if f_in is None else f_in[i_t],
+                inertial_couple_nm=None if m_couple is None else m_couple[i_t],
                 ligament_pelvis_points_m=None if lig_set is None else lig_set.pelvis_points_m,
-                ligament_femur_points_m=None
-                if lig_set is None
-                else np.column_stack(
-                    [
-                        to_pelvis(poses[femur][0] @ x + poses[femur][1])
-                        for x in lig_set.femur_points_m.T
-                    ]
-                ),
+                ligament_femur_points_m=None if lig_femur is None else lig_femur[i_t],
             )
         )
-    if extra:
-        generalised = _generalised_loads(motions, applied_frames)
-        loads = [replace(ld, extra_loads_nm=q) for ld, q in zip(loads, generalised, strict=True)]
     muscle_set = MuscleSet(
         name=model_path.stem,
         muscle_names=tuple(muscles),
@@ -631,9 +616,10 @@ def _capacity(osim, muscles, curves, q_at, times, geometry, h: float, source):
     rates by central differences (half-step ``h``) along the kinematics spline ``q_at``."""
     names = [m.name for m in muscles]
     quiet = {"source": source, "warn_inside": False, "warn_coordinates": False}
-    plus = path_geometry(osim, q_at(times + h), names, **quiet)
-    minus = path_geometry(osim, q_at(times - h), names, **quiet)
-    rates = (plus.lengths_m - minus.lengths_m) / (2 * h)
+    # both shifted sets of frames in one call (each frame's row is computed as alone)
+    shifted = path_geometry(osim, q_at(np.concatenate([times + h, times - h])), names, **quiet)
+    plus, minus = np.split(shifted.lengths_m, 2)
+    rates = (plus - minus) / (2 * h)
     return rigid_tendon_capacity(muscles, curves, geometry.lengths_m, rates)
 
 
@@ -708,37 +694,51 @@ def _body_dynamics(osim, q_at, times: np.ndarray, dt: float, bodies) -> dict:
     return out
 
 
+def _apply(matrices: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """``matrices @ v`` frame by frame: (F, 3, 3) against (F, 3), (F, N, 3) or one (3,)."""
+    v = np.asarray(vectors, dtype=float)
+    if v.ndim == 1:
+        return matrices @ v
+    if v.ndim == 2:
+        return (matrices @ v[..., None])[..., 0]
+    return v @ np.swapaxes(matrices, -1, -2)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of (F, 3) rows."""
+    return cross3(a.T, b.T).T
+
+
 def _inertial_loads(osim, dynamics, poses, point) -> tuple[np.ndarray, np.ndarray, dict]:
-    """d'Alembert force and moment about ``point`` (ground), and per-body (force, moment)."""
-    bodies = {
-        b: (
-            osim.bodies[b].mass,
-            _inertia_tensor(osim.bodies[b]),
-            poses[b][0],
-            segment_com(osim, b, poses),
-        )
-        for b in dynamics
-    }
-    return dalembert_loads(bodies, dynamics, point)
+    """d'Alembert force and moment about ``point`` (ground, (F, 3) each, every frame at once),
+    and per-body (force, moment), as :func:`hipocp.equilibrium.dalembert_loads` sums them."""
+    force, moment, per_body = 0.0, 0.0, {}
+    for b, (acc, w, alpha) in dynamics.items():
+        body = osim.bodies[b]
+        r = poses[b][0]
+        com = _apply(r, body.mass_center) + poses[b][1]
+        inertia = r @ _inertia_tensor(body) @ np.swapaxes(r, -1, -2)
+        f_b = -body.mass * acc
+        m_b = -(_apply(inertia, alpha) + _cross(w, _apply(inertia, w)))
+        force = force + f_b
+        moment = moment + _cross(com - point, f_b) + m_b
+        per_body[b] = (f_b, m_b)
+    return force, moment, per_body
 
 
-def _generalised_loads(motions, applied_frames) -> np.ndarray:
+def _generalised_loads(motions, applied) -> np.ndarray:
     r"""Generalised force (F, K) on each extra coordinate of loads applied to bodies, at every
     frame.
 
     ``motions``: :class:`~hipocp.opensim.geometry.CoordinateMotion` of each coordinate (over
-    the frames); ``applied_frames``: per frame, the list of ``(body, point in ground, force,
-    moment)`` (ground frame), the same bodies in the same order at every frame;
+    the frames); ``applied``: ``(body, point in ground, force, moment)`` (ground frame, (F, 3)
+    arrays over the frames);
     :math:`Q_k = \sum F \cdot \partial p / \partial q_k + M \cdot \omega_k`, the points
     moving with their bodies (analytic, couplers' dependents following), all frames at once.
     """
-    n = len(applied_frames)
+    n = len(applied[0][1])
     out = np.zeros((n, len(motions)))
-    for j, (body, *_) in enumerate(applied_frames[0]):
-        point, force, moment = (
-            np.array([np.asarray(frame[j][i], dtype=float) for frame in applied_frames])
-            for i in (1, 2, 3)
-        )
+    for body, point, force, moment in applied:
         for k, motion in enumerate(motions):
             omega, v = motion.velocity(body, point, slice(None))
             out[:, k] += np.einsum("fi,fi->f", force, v) + np.einsum("fi,fi->f", moment, omega)
