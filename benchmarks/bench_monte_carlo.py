@@ -32,18 +32,19 @@ def _cpu() -> float:
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
-def parts(n_samples: int, instants: int) -> None:
+def parts(n_samples: int, instants: int, *, nlp_per_sample: bool = False) -> None:
     """Per-sample CPU of the steps of one worker's sample (see the module docstring)."""
     import numpy as np
 
     from hipocp.solve import build_nlp, solve
     from hipocp.studies import engine
     from hipocp.studies.distributions import ContactDistributions
-    from hipocp.studies.montecarlo import _run_sample, sample_cartilage
+    from hipocp.studies.montecarlo import _run_sample, face_capacity, sample_cartilage
 
     problem = engine.study_problem(None, n_instants=instants)
     draws = ContactDistributions()
-    _run_sample(problem, draws.sample(0, n_samples), 2400)  # fills the stance cache
+    faces = not nlp_per_sample
+    _run_sample(problem, draws.sample(0, n_samples), 2400, faces)  # fills the caches
     steps: dict[str, list[float]] = {}
     load0 = os.getloadavg()[0]
     clock = [0.0]
@@ -59,24 +60,27 @@ def parts(n_samples: int, instants: int) -> None:
         cart = sample_cartilage(problem.cartilage, draws.sample(0, i), n_faces=2400)
         run = problem.with_cartilage(cart).with_mode("coupled")
         tick("sample cartilage (generic lunate)")
-        engine.structural_signature(run)
-        engine.start_signature(run)
-        tick("signatures (NLP cache, warm starts)")
-        nlp = build_nlp(run)
-        tick("NLP graph")
+        capacity = face_capacity(2400, cart.n_faces) if faces else None
+        if faces:
+            nlp, _ = engine.cached_nlp(run, face_capacity=capacity)
+        else:
+            engine.structural_signature(run)
+            nlp = build_nlp(run)
+        tick("NLP: the worker's with the sample's faces (cache key, face table) or a new graph")
         nlp.warm  # noqa: B018 - creates the Ipopt solver
         tick("Ipopt solver (nlpsol)")
         starts = engine._lru(engine._STATE.starts, engine.start_signature(run), dict)
         stance = engine.cached_stance(run)
-        clock[0] = time.process_time()
+        tick("warm starts and stance (cache keys)")
         res = solve(stance, nlp=nlp, progress=False, starts=starts)
         tick("solve (Ipopt and the per-instant work)")
         res.summary()
         tick("summary")
         steps.setdefault("Ipopt iterations", []).append(sum(r.iterations for r in res.records))
+    how = "a new NLP per sample" if nlp_per_sample else "the faces as NLP parameters"
     print(
-        f"one worker's sample, {n_samples} samples of {instants} instants in this process; "
-        f"1-minute load average {load0:.1f} to {os.getloadavg()[0]:.1f}\n"
+        f"one worker's sample, {n_samples} samples of {instants} instants in this process, "
+        f"{how}; 1-minute load average {load0:.1f} to {os.getloadavg()[0]:.1f}\n"
     )
     print("| step | CPU ms per sample (median) |")
     print("|---|---|")
@@ -96,9 +100,18 @@ def main(argv=None) -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--instants", type=int, default=14)
     ap.add_argument("--parts", action="store_true", help="time one worker's steps per sample")
+    ap.add_argument(
+        "--nlp-per-sample",
+        action="store_true",
+        help="with --parts: build an NLP per sample (the faces built in), as before",
+    )
     args = ap.parse_args(argv)
     if args.parts:
-        parts(args.samples if args.samples != 200 else 20, args.instants)
+        parts(
+            args.samples if args.samples != 200 else 20,
+            args.instants,
+            nlp_per_sample=args.nlp_per_sample,
+        )
         return
 
     from hipocp.studies.cluster import ClusterOptions, dask_client

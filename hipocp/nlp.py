@@ -215,7 +215,7 @@ class _Solvers:
 
     def __init__(self, name: str, nlp: dict, options: SolverOptions, term_values: ca.Function):
         self._name, self._nlp, self._options = name, nlp, options
-        self._made: dict[bool, ca.Function] = {}
+        self._made: dict[bool, NumpyFunction] = {}
         self._qp: NumpyFunction | None = None
         self._terms = NumpyFunction(term_values)
 
@@ -244,12 +244,13 @@ class _Solvers:
             sol = self._qp(**data)
         return sol, self._qp.stats()
 
-    def get(self, *, warm: bool) -> ca.Function:
+    def get(self, *, warm: bool) -> NumpyFunction:
+        """Ipopt, called through its buffers (:class:`NumpyFunction`: an NLP with the faces as
+        parameters has thousands of them, about 50 ns each to convert per call)."""
         if warm not in self._made:
             label = f"{self._name}_{'warm' if warm else 'cold'}"
-            self._made[warm] = ca.nlpsol(
-                label, "ipopt", self._nlp, _ipopt_options(self._options, warm=warm)
-            )
+            solver = ca.nlpsol(label, "ipopt", self._nlp, _ipopt_options(self._options, warm=warm))
+            self._made[warm] = NumpyFunction(solver)
         return self._made[warm]
 
 
@@ -360,6 +361,8 @@ class InstantNLP:
     aux_bounds: tuple[tuple[float, float, slice], ...] = ()
     quadratic: QuadraticForm | None = None
     newton: KKTFunction | None = None
+    face_capacity: int | None = None
+    face_parameters: np.ndarray | None = None
 
     def is_qp(self, p: np.ndarray) -> bool:
         """Whether the instant of parameters ``p`` is a convex QP to solve with qpOASES
@@ -371,12 +374,12 @@ class InstantNLP:
         return self.solvers.solve_qp(**data)
 
     @property
-    def cold(self) -> ca.Function:
+    def cold(self) -> NumpyFunction:
         """Ipopt from a cold start (Ipopt's default barrier start)."""
         return self.solvers.get(warm=False)
 
     @property
-    def warm(self) -> ca.Function:
+    def warm(self) -> NumpyFunction:
         """Ipopt from a primal-dual warm start (:class:`SolverOptions`)."""
         return self.solvers.get(warm=True)
 
@@ -437,6 +440,8 @@ class InstantNLP:
             h = self.cartilage.thickness_m if thickness_m is None else thickness_m
             k = self.cartilage.aggregate_modulus_pa if k_aggregate_pa is None else k_aggregate_pa
             blocks.append(np.array([h, k]))
+        if self.face_capacity is not None:
+            blocks.append(self.face_parameters)
         user = user or {}
         for name, sl in self.layout.user_parameters.items():
             if name not in user:
@@ -453,27 +458,44 @@ class InstantNLP:
         return np.concatenate(blocks)
 
     def with_cartilage(self, cartilage: Cartilage) -> InstantNLP:
-        """The same NLP for a cartilage that differs only in its material.
+        """The same NLP for a cartilage that differs only in its material or, for an NLP
+        built with a ``face_capacity``, in its faces.
 
         The mean thickness (every local thickness scaled with it) and the modulus are
         parameters of the NLP (and Poisson's ratio only enters through the aggregate modulus),
         so a variant that keeps the surfaces, gaps, relative thicknesses, law and smoothing is
-        solved exactly as by a freshly built NLP.
+        solved exactly as by a freshly built NLP. With a face capacity the faces are
+        parameters too (:func:`hipocp.contact.facesum.face_table`): any spherical cartilage of
+        the linear law, the same head centre and smoothing and at most that many faces.
 
         Raises
         ------
         ValueError
             If anything but ``thickness_m`` (with the local thicknesses in proportion),
-            ``modulus_pa``, ``poisson``, ``head_radius_m`` or ``name`` differs.
+            ``modulus_pa``, ``poisson``, ``head_radius_m`` or ``name`` differs (with a face
+            capacity: the head centre, law or smoothing, or more faces than the capacity).
         """
         ours = self.cartilage
         if ours is None or cartilage is None:
             raise ValueError("with_cartilage needs an NLP built with a cartilage model")
+        built_in = ("head_centre_m", "law", "smoothing_m")
+        if self.face_capacity is None:
+            built_in += ("clearance_m",)
         differ = [
             key
-            for key in ("head_centre_m", "law", "clearance_m", "smoothing_m")
+            for key in built_in
             if np.any(np.asarray(getattr(ours, key)) != np.asarray(getattr(cartilage, key)))
         ]
+        if self.face_capacity is not None:
+            if differ or not facesum.supported(cartilage):
+                raise ValueError(
+                    f"cartilage {cartilage.name!r} differs from the NLP's in {differ or 'law'}: "
+                    "an NLP with the faces as parameters takes spherical cartilages of the "
+                    f"linear law, head centre {tuple(ours.head_centre_m)} and smoothing "
+                    f"{ours.smoothing_m:g} m"
+                )
+            table = facesum.face_table(cartilage, self.face_capacity)
+            return replace(self, cartilage=cartilage, face_parameters=table.ravel())
         mesh_a, mesh_b = ours.mesh, cartilage.mesh
         if mesh_a is not mesh_b and not (
             np.array_equal(mesh_a.points_m, mesh_b.points_m)
@@ -538,6 +560,7 @@ def build_instant_nlp(
     mode: str = "coupled",
     terms: tuple[Term, ...],
     options: SolverOptions | None = None,
+    face_capacity: int | None = None,
 ) -> InstantNLP:
     """Build the per-instant NLP once.
 
@@ -548,6 +571,12 @@ def build_instant_nlp(
     mode : ``"coupled"`` (translation free, contact inside the NLP), ``"rigid"`` (no
         translation, free joint reaction) or ``"uncoupled"`` (rigid, then a contact-only solve).
     terms : the objective's named, weighted terms.
+    face_capacity : with a number, the cartilage's faces are parameters of the NLP, padded
+        to that many faces (:func:`hipocp.contact.facesum.face_table`): one NLP and Ipopt
+        solver then serve every cartilage of up to that many faces
+        (:meth:`InstantNLP.with_cartilage`), as the samples of a Monte Carlo study with the
+        geometry sampled. Coupled mode, the linear law and a spherical head only (the
+        hand-written face-sum derivatives, ``contact_derivatives="hand"``).
     """
     if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}; expected one of {MODES}")
@@ -555,6 +584,8 @@ def build_instant_nlp(
         raise ValueError(f"mode {mode!r} needs a cartilage model")
     options = options or SolverOptions()
     terms = check_terms(terms)
+    if face_capacity is not None:
+        _check_face_capacity(face_capacity, cartilage, mode, options)
     S = ca.MX if options.graph == "MX" else ca.SX
     model = model.muscle_set
     m = len(model.muscle_names)
@@ -588,6 +619,9 @@ def build_instant_nlp(
     if cartilage is not None:
         thickness, k_agg = S.sym("thickness"), S.sym("k_aggregate")
         p_blocks += [thickness, k_agg]
+    if face_capacity is not None:
+        faces = facesum.face_symbols(face_capacity)
+        p_blocks += faces
 
     # decision variables (scaled)
     f_bw = S.sym("f_bw", m)
@@ -618,7 +652,12 @@ def build_instant_nlp(
 
     # contact
     hand = None  # (placeholder, K / h) of the contact force with hand-written derivatives
-    if coupled:
+    if face_capacity is not None:  # the faces are parameters: the hand-written face sum
+        hand = (S.sym("contact_force", 3), k_agg / thickness)
+        f_contact = hand[0]  # replaced by K / h * G(u, faces) below
+        pressures = k_agg / thickness * facesum.table_pressures(faces, u, cartilage.smoothing_m)
+        m_contact = S.zeros(3)
+    elif coupled:
         pressures, f_contact, m_contact = contact_state(
             cartilage, u, thickness=thickness, k_aggregate=k_agg
         )
@@ -702,9 +741,18 @@ def build_instant_nlp(
     lbg, ubg = np.concatenate(lbg), np.concatenate(ubg)
     newton = None
     if hand is not None:
-        force = hand[1] * facesum.contact_force_function(cartilage)(u)
+        if face_capacity is None:
+            force = hand[1] * facesum.contact_force_function(cartilage)(u)
+            parts = facesum.contact_parts(cartilage)
+        else:
+            smoothing = cartilage.smoothing_m
+            g_faces = facesum.parametric_force_function(face_capacity, smoothing)
+            force = hand[1] * g_faces(u, *faces[:6])
+            parts = facesum.parametric_contact_parts(face_capacity, smoothing)
         if options.newton and options.graph == "MX" and np.array_equal(lbg, ubg):
-            newton = _newton_kkt(x, p, objective, g, hand, cartilage, u_mm, sl_u, bw)
+            face_in = [] if face_capacity is None else faces[:6]
+            kkt = (x, p, objective, g, hand, parts, face_in, u_mm, sl_u, bw)
+            newton = _newton_kkt(*kkt)
         g = ca.substitute(g, hand[0], force)
     nlp = {"x": x, "p": p, "f": objective, "g": g}
     quadratic = None
@@ -745,17 +793,22 @@ def build_instant_nlp(
         aux_bounds=tuple(aux_bounds),
         quadratic=quadratic,
         newton=newton,
+        face_capacity=face_capacity,
+        face_parameters=None
+        if face_capacity is None
+        else facesum.face_table(cartilage, face_capacity).ravel(),
     )
 
 
-def _newton_kkt(x, p, objective, g, hand, cartilage, u_mm, sl_u, bw) -> KKTFunction:
+def _newton_kkt(x, p, objective, g, hand, parts, face_in, u_mm, sl_u, bw) -> KKTFunction:
     """The KKT parts of the coupled NLP for :func:`hipocp.newton.active_set_newton`, with the
-    contact force's Jacobian and Hessian term by hand (:func:`hipocp.contact.facesum.
-    contact_parts`): the force enters the first three constraints (force equilibrium, in BW)
-    as ``K / h * G(u)``, ``u`` in mm in the unknowns."""
+    contact force's Jacobian and Hessian term by hand (``parts``: :func:`hipocp.contact.facesum.
+    contact_parts`, or its parametric form with the face inputs ``face_in``): the force enters
+    the first three constraints (force equilibrium, in BW) as ``K / h * G(u)``, ``u`` in mm in
+    the unknowns."""
     placeholder, scale = hand
     lam = ca.MX.sym("lam_g", g.numel())
-    parts = facesum.contact_parts(cartilage)(u_mm * 1e-3, lam[:3])
+    parts = parts(u_mm * 1e-3, lam[:3], *face_in)
     rows = ca.DM.zeros(g.numel(), 3)
     rows[:3, :3] = ca.DM.eye(3)
     cols = ca.DM.zeros(3, x.numel())
@@ -774,3 +827,41 @@ def _newton_kkt(x, p, objective, g, hand, cartilage, u_mm, sl_u, bw) -> KKTFunct
         extra_jacobian=jac,
         extra_hessian=hess,
     )
+
+
+def _face_parameter_obstacles(cartilage, mode: str, options: SolverOptions) -> list[str]:
+    why = []
+    if mode != "coupled":
+        why.append(f"mode {mode!r} (coupled only)")
+    if options.contact_derivatives != "hand":
+        why.append(f"contact_derivatives {options.contact_derivatives!r} ('hand' only)")
+    if options.graph != "MX":
+        why.append(f"graph {options.graph!r} ('MX' only)")
+    if cartilage is not None and not facesum.supported(cartilage):
+        why.append(f"law {cartilage.law!r} and spherical head {cartilage.spherical}")
+    return why
+
+
+def faces_can_be_parameters(cartilage: Cartilage, mode: str, options: SolverOptions) -> bool:
+    """Whether an NLP of this cartilage, mode and options can take the faces as parameters
+    (``face_capacity`` of :func:`build_instant_nlp`): the coupled mode, the MX graph and the
+    hand-written face-sum derivatives (linear law, spherical head)."""
+    return not _face_parameter_obstacles(cartilage, mode, options)
+
+
+def _check_face_capacity(capacity, cartilage, mode: str, options: SolverOptions) -> None:
+    """Refuse a face capacity where the faces cannot be parameters (see build_instant_nlp)."""
+    if int(capacity) != capacity or capacity < 1:
+        raise ValueError(f"face_capacity must be a positive integer, got {capacity!r}")
+    why = _face_parameter_obstacles(cartilage, mode, options)
+    if why:
+        raise ValueError(
+            "the faces can be parameters of the NLP only for the coupled mode, the MX graph "
+            "and the hand-written face-sum derivatives (linear law, spherical head); got "
+            + ", ".join(why)
+        )
+    if cartilage is not None and cartilage.n_faces > capacity:
+        raise ValueError(
+            f"cartilage {cartilage.name!r} has {cartilage.n_faces} faces, more than "
+            f"face_capacity {capacity}"
+        )

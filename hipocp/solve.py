@@ -23,14 +23,17 @@ LIGAMENT_SHARE_ITERATIONS = 50
 """Fixed-point passes of the uncoupled route's contact-only step with ligaments."""
 
 
-def build_nlp(problem: Problem) -> InstantNLP:
-    """The problem's NLP (build once; pass it to :func:`solve` to reuse it)."""
+def build_nlp(problem: Problem, *, face_capacity: int | None = None) -> InstantNLP:
+    """The problem's NLP (build once; pass it to :func:`solve` to reuse it). With
+    ``face_capacity`` the cartilage's faces are parameters of the NLP
+    (:func:`hipocp.nlp.build_instant_nlp`)."""
     return build_instant_nlp(
         problem.model,
         problem.cartilage,
         mode=problem.mode,
         terms=problem.terms,
         options=problem.options,
+        face_capacity=face_capacity,
     )
 
 

@@ -45,19 +45,30 @@ _CACHE_SIZE = 4
 # ---------------------------------------------------------------- worker side
 
 
-def structural_signature(problem: Problem) -> str:
+def structural_signature(problem: Problem, *, face_capacity: int | None = None) -> str:
     """Hash of everything that is built into the problem's NLP.
 
     The model, mode, objective terms, solver options and the cartilage surface, head centre,
     law, clearance and smoothing; not the trial, the number of instants, objective parameter
     values or the cartilage thickness, modulus and Poisson's ratio (parameters of the NLP).
+    With ``face_capacity`` (the faces as parameters, :func:`hipocp.nlp.build_instant_nlp`)
+    the cartilage's surface, gaps and clearance are parameters too: only its head centre,
+    law and smoothing and the capacity are built in.
     """
     import cloudpickle
     import numpy as np
 
     cart = problem.cartilage
     contact = None
-    if cart is not None:
+    if cart is not None and face_capacity is not None:
+        contact = (
+            "faces as parameters",
+            int(face_capacity),
+            tuple(float(c) for c in cart.head_centre_m),
+            cart.law,
+            float(cart.smoothing_m),
+        )
+    elif cart is not None:
         contact = (
             cart.mesh.points_m.tobytes(),
             cart.mesh.faces.tobytes(),
@@ -89,17 +100,20 @@ _STATE = _WorkerState()
 _SOLVE_LOCK = threading.Lock()  # Ipopt's linear solver is not known to be thread-safe
 
 
-def cached_nlp(problem: Problem) -> tuple[InstantNLP, bool]:
+def cached_nlp(problem: Problem, *, face_capacity: int | None = None) -> tuple[InstantNLP, bool]:
     """The problem's NLP from this worker thread's cache, and whether it was built now.
 
-    The cache holds the last few structures (least recently used dropped first).
+    The cache holds the last few structures (least recently used dropped first). With
+    ``face_capacity`` the NLP takes the cartilage's faces as parameters
+    (:func:`hipocp.nlp.build_instant_nlp`), so that problems differing in their cartilage's
+    geometry share it.
     """
     from hipocp.solve import build_nlp
 
-    sig = structural_signature(problem)
+    sig = structural_signature(problem, face_capacity=face_capacity)
     built = sig not in _STATE.nlps
     if built:
-        _STATE.nlps[sig] = build_nlp(problem)
+        _STATE.nlps[sig] = build_nlp(problem, face_capacity=face_capacity)
         _STATE.builds += 1
         while len(_STATE.nlps) > _CACHE_SIZE:
             _STATE.nlps.popitem(last=False)
@@ -163,9 +177,15 @@ def cached_stance(problem: Problem) -> Problem:
     return replace(problem, trial=stance)
 
 
-def solve_cached(problem: Problem, *, reuse_starts: bool = False) -> Results:
+def solve_cached(
+    problem: Problem, *, reuse_starts: bool = False, face_capacity: int | None = None
+) -> Results:
     """:func:`hipocp.solve.solve` with the worker's cached NLP and stance (:func:`cached_stance`),
     without a progress bar.
+
+    With ``face_capacity`` the cached NLP takes the cartilage's faces as parameters
+    (:func:`cached_nlp`): runs that differ in their cartilage's geometry (spherical, linear
+    law, up to that many faces) share one NLP and Ipopt solver.
 
     With ``reuse_starts``, every instant is warm-started from the same instant of the last run
     this worker thread solved with the same :func:`start_signature` (runs that differ only in
@@ -177,7 +197,7 @@ def solve_cached(problem: Problem, *, reuse_starts: bool = False) -> Results:
     from hipocp.solve import solve
 
     with _SOLVE_LOCK:
-        nlp, _ = cached_nlp(problem)
+        nlp, _ = cached_nlp(problem, face_capacity=face_capacity)
         starts = _lru(_STATE.starts, start_signature(problem), dict) if reuse_starts else None
         return solve(cached_stance(problem), nlp=nlp, progress=False, starts=starts)
 

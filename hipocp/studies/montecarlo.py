@@ -8,10 +8,14 @@ smoothing, and the sample's thickness and modulus. The springs sit on the acetab
 sphere, of radius head radius + the base clearance, as in the generic pair; the sample's
 thickness enters the foundation law and the translation bound with the articular surfaces held
 (a material change here, unlike the geometric thickness variants of the sensitivity study), so
-that samples differing only in material share one NLP. On a worker, each sample's instants are
-warm-started from the same instants of the sample solved before it
-(:func:`~hipocp.studies.engine.solve_cached` with ``reuse_starts``): samples
-differ only in their cartilage, so a few Ipopt iterations per instant suffice.
+that samples differing only in material share one NLP. With the geometry sampled, the faces
+are parameters of the NLP as well (:func:`hipocp.contact.facesum.face_table`, padded with
+faces of zero area to :func:`face_capacity`, which carry no force): each worker builds one NLP
+and Ipopt solver for all its samples, and a sample is solved exactly as by an NLP built for
+it (the linear law; with the log law every sample builds its own). On a worker, each
+sample's instants are warm-started from the same instants of the sample solved before it
+(:func:`~hipocp.studies.engine.solve_cached` with ``reuse_starts``): samples differ only in
+their cartilage, so a few Ipopt iterations per instant suffice.
 
 The study folder holds ``plan.json`` (distributions, seed, problem), ``samples/`` with one JSON
 file per finished sample (written atomically as it arrives; a folder of another plan is refused;
@@ -25,6 +29,7 @@ locked while the study runs: a second study on it is refused at once.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -92,10 +97,33 @@ def sample_cartilage(base, sample: dict, *, n_faces: int = 2400):
     )
 
 
-def _run_sample(problem: Problem, sample: dict, n_faces: int) -> dict:
-    """One sample (on a worker): coupled solve, scalar outputs."""
+#: Spare faces of a worker's NLP, as a fraction of the study's target face count, when the
+#: faces are parameters of the NLP: the lunate's face count is within about 1 % of the target.
+FACE_MARGIN = 0.02
+
+
+def face_capacity(n_faces: int, n_cartilage: int = 0) -> int:
+    """Faces of the NLP that a study's samples share (the faces as parameters of one NLP per
+    worker): the target ``n_faces`` and :data:`FACE_MARGIN`, or more when a sample's
+    cartilage has ``n_cartilage`` faces beyond that (that sample and any later one up to
+    the larger count then share another NLP)."""
+    capacity = math.ceil(n_faces * (1 + FACE_MARGIN))
+    if n_cartilage > capacity:
+        capacity = math.ceil(n_cartilage * (1 + FACE_MARGIN))
+    return capacity
+
+
+def _run_sample(problem: Problem, sample: dict, n_faces: int, faces_as_parameters=False) -> dict:
+    """One sample (on a worker): coupled solve, scalar outputs. With
+    ``faces_as_parameters`` the worker's NLP takes the faces as parameters (one NLP and
+    Ipopt solver for every sampled geometry, :func:`face_capacity`)."""
     cart = sample_cartilage(problem.cartilage, sample, n_faces=n_faces)
-    res = solve_cached(problem.with_cartilage(cart).with_mode("coupled"), reuse_starts=True)
+    capacity = face_capacity(n_faces, cart.n_faces) if faces_as_parameters else None
+    res = solve_cached(
+        problem.with_cartilage(cart).with_mode("coupled"),
+        reuse_starts=True,
+        face_capacity=capacity,
+    )
     s = res.summary()
     return dict(sample) | {
         "n_faces": cart.n_faces,
@@ -206,7 +234,11 @@ def _monte_carlo(
         outcome = run_study(
             _run_sample,
             runs,
-            shared={"problem": problem, "n_faces": n_faces},
+            shared={
+                "problem": problem,
+                "n_faces": n_faces,
+                "faces_as_parameters": _faces_as_parameters(problem, distributions),
+            },
             client=client,
             store=store,
             progress=progress,
@@ -243,6 +275,19 @@ def _monte_carlo(
         wall_time_s=outcome.wall_time_s,
         files=tuple(files),
         rejected=dict(outcome.rejected),
+    )
+
+
+def _faces_as_parameters(problem: Problem, distributions: ContactDistributions) -> bool:
+    """Whether the samples' faces are parameters of one NLP per worker: when the geometry is
+    sampled and the sampled cartilages (the base's law, a spherical head) allow it."""
+    from hipocp.nlp import faces_can_be_parameters
+
+    linear = problem.cartilage.law == "linear"  # the samples' heads are spherical
+    return (
+        distributions.geometry_varies
+        and linear
+        and faces_can_be_parameters(None, "coupled", problem.options)
     )
 
 
