@@ -46,6 +46,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from hipocp.buffers import NumpyFunction
+
 
 def kkt_function(
     x, p, f, g, lam, *, placeholder=None, value=None, extra_jacobian=None, extra_hessian=None
@@ -131,9 +133,13 @@ class KKTFunction:
     jac_index: tuple[np.ndarray, np.ndarray]
     hess_index: tuple[np.ndarray, np.ndarray]
 
+    def __post_init__(self):
+        object.__setattr__(self, "_numpy", NumpyFunction(self.fn))
+
     def __call__(self, x, p, lam):
-        """Dense ``(grad_f, g, J, H)`` at a point (numpy)."""
-        v = np.asarray(self.fn(x, p, lam)).ravel()
+        """Dense ``(grad_f, g, J, H)`` at a point (numpy), through the Function's buffers (an
+        NLP with thousands of parameters costs no conversion)."""
+        v = self._numpy(x, p, lam)[self.fn.name_out(0)]
         n, m = self.n_x, self.n_g
         jac = np.zeros((m, n))
         jac[self.jac_index] = v[n + m : n + m + len(self.jac_index[0])]
