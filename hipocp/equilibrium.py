@@ -39,6 +39,12 @@ def cross3(a, b) -> np.ndarray:
     )
 
 
+def _column_norms(a: np.ndarray) -> np.ndarray:
+    """The Euclidean norms of the columns of ``a`` (3, N): what ``np.linalg.norm(a, axis=0)``
+    computes, without its argument handling."""
+    return np.sqrt(np.add.reduce(a * a, axis=0))
+
+
 def vee(skew: np.ndarray) -> np.ndarray:
     """The vector of a (nearly) skew-symmetric 3x3 matrix."""
     return 0.5 * np.array(
@@ -225,7 +231,7 @@ def equilibrium_residuals(
     hip = slice(None) if crosses_hip is None else np.asarray(crosses_hip, dtype=bool)
     leg = loads.leg_points_m[:, hip] + u[:, None]
     rel = loads.pelvis_points_m[:, hip] - leg
-    e = rel / np.linalg.norm(rel, axis=0)
+    e = rel / _column_norms(rel)
     muscle_forces = e * np.asarray(forces_n, dtype=float)[hip]
     f_in = np.zeros(3) if loads.inertial_force_n is None else loads.inertial_force_n
     m_in = np.zeros(3) if loads.inertial_couple_nm is None else loads.inertial_couple_nm
@@ -299,7 +305,7 @@ def hip_muscle_moments(
     hip = np.asarray(crosses_hip, dtype=bool)
     out = np.zeros((3, len(hip)))
     p, s = loads.pelvis_points_m[:, hip], loads.leg_points_m[:, hip]
-    e = (p - s) / np.linalg.norm(p - s, axis=0)
+    e = (p - s) / _column_norms(p - s)
     moment = cross3(s - c[:, None], e * np.asarray(forces_n)[hip])
     out[:, hip] = hip_axes(loads.femur_rotation) @ moment
     return out

@@ -435,7 +435,11 @@ def hip_axes(r_femur: np.ndarray) -> np.ndarray:
     The Euler axes of the Z-X-Y sequence :math:`R = R_z(a) R_x(b) R_y(c)`: the pelvis Z axis,
     the X axis after the first rotation, and the femur's Y axis.
     """
-    return np.vstack([[0.0, 0.0, 1.0], _intermediate_x(r_femur), r_femur[:, 1]])
+    axes = np.zeros((3, 3))
+    axes[0, 2] = 1.0
+    axes[1] = _intermediate_x(r_femur)
+    axes[2] = r_femur[:, 1]
+    return axes
 
 
 def _intermediate_x(r_zxy: np.ndarray) -> np.ndarray:

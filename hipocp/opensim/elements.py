@@ -8,6 +8,7 @@ ValueErrors that name the file and the element.
 
 from __future__ import annotations
 
+import functools
 import math
 import posixpath
 import xml.etree.ElementTree as ET
@@ -60,8 +61,12 @@ WRAP_DIMENSIONS = {
 _EX, _EY, _EZ = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
 
 
+@functools.lru_cache(maxsize=256)
 def _body_frame(body: str) -> Frame:
-    return Frame(body, body, np.zeros(3), np.eye(3))
+    """A body's own frame (one object per name, its arrays read-only: frames are shared)."""
+    translation, rotation = np.zeros(3), np.eye(3)
+    translation.flags.writeable = rotation.flags.writeable = False
+    return Frame(body, body, translation, rotation)
 
 
 # geometric quantities that must be finite (a NaN is refused wherever it appears)
@@ -103,14 +108,14 @@ class _Reader:
                 return tuple(default)
             raise self.fail(f"{what}: missing <{tag}>")
         try:
-            values = tuple(float(v) for v in child.text.split())
+            values = tuple(map(float, child.text.split()))
         except ValueError:
             raise self.fail(f"{what}: <{tag}> {child.text.strip()!r} is not numbers") from None
         if n is not None and len(values) != n:
             raise self.fail(f"{what}: <{tag}> has {len(values)} numbers, expected {n}")
-        if any(v != v for v in values) or (
-            tag in _FINITE_TAGS and any(abs(v) == float("inf") for v in values)
-        ):
+        if not all(map(math.isfinite, values)) and (
+            any(map(math.isnan, values)) or tag in _FINITE_TAGS
+        ):  # a NaN anywhere, an infinity where the quantity must be finite
             raise self.fail(f"{what}: <{tag}> {child.text.strip()!r} is not finite")
         return values
 

@@ -448,7 +448,19 @@ def _length_rate(path: MusclePath, nodes: Nodes, motion: CoordinateMotion, q) ->
         on = downstream[nodes.body] & in_use
         # rows where the joint splits the path; elsewhere the motion is rigid, exactly no rate
         split = on.any(axis=1) & (~on & in_use).any(axis=1)
-        v = np.cross(omega[:, None, :], x - centre[:, None, :]) + drift[:, None, :]
+        r = x - centre[:, None, :]
+        w = omega[:, None, :]
+        v = (  # omega x r, the formula np.cross evaluates
+            np.stack(
+                [
+                    w[..., 1] * r[..., 2] - w[..., 2] * r[..., 1],
+                    w[..., 2] * r[..., 0] - w[..., 0] * r[..., 2],
+                    w[..., 0] * r[..., 1] - w[..., 1] * r[..., 0],
+                ],
+                axis=-1,
+            )
+            + drift[:, None, :]
+        )
         vel = vel + np.where((on & split[:, None])[..., None], v, 0.0)
         moving = True
     for j, pt in movers:

@@ -46,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hipocp import plausibility as pl
 from hipocp.equilibrium import cross3
 from hipocp.model import MuscleSet
 from hipocp.opensim.capacity import (
@@ -198,9 +199,6 @@ def _external_force(osim: OsimModel, forces, leg: set[str], side: str, source):
 def _plausible(osim, kin, q_all, grf_store, grf, window, force, bodies, *, allow, fill):
     """Gaps refused or filled, then the ranges and units of the coordinates of ``bodies``
     (the pelvis and the modelled leg) and the GRF peak checked."""
-    from hipocp import plausibility as pl
-    from hipocp.vocab import GRAVITY_M_S2
-
     names = list(q_all)
     q = pl.gaps_in_window(
         kin.time_s, np.column_stack([q_all[c] for c in names]), names, window,
