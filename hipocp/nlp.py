@@ -239,17 +239,28 @@ def _single_threaded_blas() -> None:
     With several threads its sums are split by thread count, so a QP solved in a worker whose
     environment asks for one thread (as dask's do) differed from the same QP solved in the main
     process in the last bits; on matrices this small threads only cost (their waiting took up
-    to 0.1 CPU s of the tutorial's 151 QPs). Where the library is not found (another
-    platform's file name) nothing is changed."""
+    to 0.1 CPU s of the tutorial's 151 QPs). The library is loaded here with
+    ``OPENBLAS_NUM_THREADS=1`` in the environment (restored at once), so that it starts no
+    worker thread at all: loaded with its default it starts one, which spends about 0.05 CPU s
+    setting itself up in the background after the import, even when told to use one thread
+    right away. Where the library is not found (another platform's file name) nothing is
+    changed."""
     path = os.path.join(os.path.dirname(ca.__file__), "libcasadi-tp-openblas.so.0")
     if not os.path.exists(path):
         return
+    key, before = "OPENBLAS_NUM_THREADS", os.environ.get("OPENBLAS_NUM_THREADS")
     try:
         import ctypes
 
+        os.environ[key] = "1"
         ctypes.CDLL(path).openblas_set_num_threads(1)
     except (OSError, AttributeError):
         log.debug("could not set the threads of %s", path)
+    finally:
+        if before is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = before
 
 
 _single_threaded_blas()
