@@ -50,15 +50,18 @@ def thin_layer_case(
     modulus_pa: float = 10.0e6,
     poisson: float = 0.3,
     force_n: float = 200.0,
+    disc_radius_m: float | None = None,
     workdir=None,
     reuse: bool = False,
 ) -> tuple[FEResult, dict]:
     """Solve the thin-layer case with the FE route; return its result and the closed form.
 
-    The layer is a disc of radius 1.1 a (a the closed-form contact radius) meshed with
-    elements of about ``size_m``; the sphere is a rigid lens above it, started at 80 % of
-    the closed-form approach so that contact is closed from the first increment. ``workdir``
-    and ``reuse`` are passed to :func:`~hipocp.contact.fe.solve_fe`.
+    The layer is a disc of radius ``disc_radius_m`` (default 1.1 a, a the closed-form
+    contact radius: the compressible case's; a nearly incompressible layer spreads the
+    contact wider and needs a larger disc) meshed with elements of about ``size_m``; the
+    sphere is a rigid lens above it (as wide as the disc when ``disc_radius_m`` is given),
+    started at 80 % of the closed-form approach so that contact is closed from the first
+    increment. ``workdir`` and ``reuse`` are passed to :func:`~hipocp.contact.fe.solve_fe`.
     """
     nu = poisson
     k = modulus_pa * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
@@ -66,10 +69,11 @@ def thin_layer_case(
         force_n, sphere_radius_m=sphere_radius_m, thickness_m=thickness_m, aggregate_modulus_pa=k
     )
     a = closed["contact_radius_m"]
-    layer = flat_layer(radius_m=1.1 * a, thickness_m=thickness_m, size_m=size_m)
+    disc = 1.1 * a if disc_radius_m is None else disc_radius_m
+    layer = flat_layer(radius_m=disc, thickness_m=thickness_m, size_m=size_m)
     lens = spherical_indenter(
         sphere_radius_m=sphere_radius_m,
-        base_radius_m=a,
+        base_radius_m=a if disc_radius_m is None else disc,
         height_m=thickness_m,
         z0_m=thickness_m,
         size_m=size_m,
