@@ -1,15 +1,19 @@
-"""The solves with and without their two speed paths: rigid QPs (qpOASES) and the contact force's
-hand-written derivatives, a table of CPU seconds.
+"""The solves with and without their speed paths: rigid QPs (qpOASES), the contact force's
+hand-written derivatives and the coupled instants' active-set Newton steps, a table of CPU
+seconds.
 
 Each case is solved alternately with the path on and off (``SolverOptions(qp=...)``,
-``SolverOptions(contact_derivatives=...)``), ``--repeats`` times, in this process after one
-untimed warm-up of each (the stance prepared once), and the medians of the CPU seconds of the
-NLP build plus solve are printed with the largest difference of the results between the two::
+``SolverOptions(contact_derivatives=...)``, ``SolverOptions(newton=...)``), ``--repeats``
+times, in this process after one untimed warm-up of each (the stance prepared once), and the
+medians of the CPU seconds of the NLP build plus solve are printed with the largest difference
+of the results between the two; for the Newton steps also the largest difference of each from
+Ipopt at ``tol=1e-12``::
 
     python benchmarks/bench_solvers.py [--repeats 3] [--data-dir ../shared/data]
 
 Cases: OpenSim's tutorial stance, rigid, whole leg, 151 instants (when the shared data are
-there); the default's uncoupled route and its coupled solve, 101 instants.
+there); the default's uncoupled route and its coupled solve, 101 instants (the derivatives
+compared with Ipopt at every instant).
 """
 
 from __future__ import annotations
@@ -45,7 +49,10 @@ def cases(data_dir: Path):
     out.append(("default, uncoupled, 101 instants", uncoupled, {"qp": True}, {"qp": False}))
     coupled = default_problem()
     on, off = {"contact_derivatives": "hand"}, {"contact_derivatives": "ad"}
-    out.append(("default, coupled, 101 instants", coupled, on, off))
+    ipopt = {"newton": False}
+    out.append(("default, coupled, 101 instants", coupled, on | ipopt, off | ipopt))
+    newton = ("default, coupled, Newton steps", coupled, {"newton": True}, ipopt)
+    out.append(newton + ({"newton": False, "tol": 1e-12},))
     return out
 
 
@@ -56,7 +63,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     print(f"2-core machine shared: 1-min load average {os.getloadavg()[0]:.2f} at the start")
     print(f"{'case':34s} {'path on':>9s} {'path off':>9s}  {'ratio':>6s}  largest difference")
-    for label, problem, on, off in cases(args.data_dir):
+    for label, problem, on, off, *reference in cases(args.data_dir):
         problem.stance_loads()  # prepared once, outside the timings
         runs = {"on": [], "off": []}
         results = {}
@@ -73,6 +80,15 @@ def main(argv=None) -> None:
             f"{label:34s} {t_on:9.3f} {t_off:9.3f}  {t_off / t_on:6.2f}  forces {force:.1e} N, "
             f"HCF {hcf:.1e} N, solved {int(a.solved.sum())}/{int(b.solved.sum())}"
         )
+        if reference:
+            ref = solve(problem.with_options(**reference[0]), progress=False)
+            print(
+                f"{'':34s} against Ipopt at tol 1e-12: on, forces "
+                f"{np.abs(a.forces_n - ref.forces_n).max():.1e} N, HCF "
+                f"{np.abs(a.hcf_pelvis_n - ref.hcf_pelvis_n).max():.1e} N; off, forces "
+                f"{np.abs(b.forces_n - ref.forces_n).max():.1e} N, HCF "
+                f"{np.abs(b.hcf_pelvis_n - ref.hcf_pelvis_n).max():.1e} N"
+            )
     print(f"1-min load average {os.getloadavg()[0]:.2f} at the end (CPU seconds, medians)")
 
 

@@ -184,53 +184,48 @@ def active_set_newton(
     ``iterations`` counts the Newton steps taken.
     """
     x, z, lam = (np.array(a, dtype=float).ravel() for a in start)
-    n = len(x)
+    n, m = len(x), len(b)
     lower, upper = np.isfinite(lbx), np.isfinite(ubx)
     predicted = None
     for it in range(max_iter + 1):
         grad, g, jac, hess = kkt(x, p, lam)
         r = g - b
-        if not (np.all(np.isfinite(grad)) and np.all(np.isfinite(hess))):
+        if not (np.isfinite(grad).all() and np.isfinite(hess).all()):
             return NewtonResult(x, z, lam, g, False, it, "non-finite derivatives")
         up = upper & (z + c * (x - ubx) > 0)
         lo = lower & (z + c * (x - lbx) < 0)
         active = up | lo
+        free = np.flatnonzero(~active)
         if predicted is not None and np.array_equal(active, predicted):
-            free = ~active
             stationarity = np.abs(grad + jac.T @ lam + z).max()
-            inside = np.all(x[free] >= lbx[free]) and np.all(x[free] <= ubx[free])
+            xf = x[free]
+            inside = (xf >= lbx[free]).all() and (xf <= ubx[free]).all()
             if stationarity <= tol and np.abs(r).max() <= constr_tol and inside:
                 return NewtonResult(x, z, lam, g, True, it, "converged")
         if it == max_iter:
             break
         predicted = active
-        free = ~active
         dx = np.zeros(n)
         dx[up] = ubx[up] - x[up]
         dx[lo] = lbx[lo] - x[lo]
-        n_free = int(free.sum())
-        m = len(r)
+        n_free = len(free)
+        jac_free = jac.take(free, axis=1)
         kkt_matrix = np.zeros((n_free + m, n_free + m))
-        jac_free = jac[:, free]
-        kkt_matrix[:n_free, :n_free] = hess[np.ix_(free, free)]
+        kkt_matrix[:n_free, :n_free] = hess.take(free, axis=0).take(free, axis=1)
         kkt_matrix[:n_free, n_free:] = jac_free.T
         kkt_matrix[n_free:, :n_free] = jac_free
-        rhs = np.concatenate(
-            [
-                -grad[free] - hess[np.ix_(free, active)] @ dx[active],
-                -r - jac[:, active] @ dx[active],
-            ]
-        )
+        rhs = np.empty(n_free + m)  # dx is zero on the free variables here
+        rhs[:n_free] = -(grad + hess @ dx)[free]
+        rhs[n_free:] = -(r + jac @ dx)
         try:
             step = np.linalg.solve(kkt_matrix, rhs)
         except np.linalg.LinAlgError:
             return NewtonResult(x, z, lam, g, False, it, "singular Newton system")
-        if not np.all(np.isfinite(step)):
+        if not np.isfinite(step).all():
             return NewtonResult(x, z, lam, g, False, it, "non-finite Newton step")
         dx[free] = step[:n_free]
         lam = step[n_free:]
-        z = np.zeros(n)
-        z[active] = -(grad + hess @ dx + jac.T @ lam)[active]
+        z = np.where(active, -(grad + hess @ dx + jac.T @ lam), 0.0)
         x = x + dx
         x[up], x[lo] = ubx[up], lbx[lo]  # exactly at the bounds
     return NewtonResult(x, z, lam, g, False, max_iter, f"no convergence in {max_iter} steps")

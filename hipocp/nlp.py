@@ -73,6 +73,12 @@ class SolverOptions:
     contact force with hand-written first and second derivatives (sums of rank-one terms over
     the faces, :mod:`hipocp.contact.facesum`) where the law is linear and the head spherical;
     ``"ad"`` keeps CasADi's automatic derivatives of the face sum (the same numbers to rounding).
+    ``newton`` solves the warm-started instants of such a coupled NLP (MX graph, equality
+    constraints only) by primal-dual active-set Newton steps (:mod:`hipocp.newton`), about
+    three per instant, and hands any instant they do not solve to Ipopt from the same start;
+    they end at the exact active set, where Ipopt stops at its barrier tolerance, so the
+    results move at Ipopt's tolerance (``docs/formulation.md`` section 8). ``False`` sends every
+    instant to Ipopt.
     """
 
     warm_start: bool = True

@@ -345,8 +345,10 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
 
 def _solve_instant(nlp: InstantNLP, pk, lbx, ubx, start):
     """One instant's solution and solver statistics: by qpOASES where the NLP is a convex QP
-    (its status prefixed ``qpOASES:``), otherwise, or where qpOASES fails (the third value then
-    says how), by Ipopt from ``start`` (warm) or from the cold guess."""
+    (its status prefixed ``qpOASES:``), by active-set Newton steps from ``start`` where the NLP
+    has them (:attr:`InstantNLP.newton`; status ``Newton: converged``), otherwise, or where
+    those fail (the third value then says how), by Ipopt from ``start`` (warm) or from the cold
+    guess; the iterations then count the failed Newton steps too."""
     data = {"p": pk, "lbx": lbx, "ubx": ubx, "lbg": nlp.lbg, "ubg": nlp.ubg}
     qp_failure = ""
     if nlp.is_qp(pk):
