@@ -39,8 +39,12 @@ Ipopt's barrier distance from it), so the solution agrees with Ipopt's to Ipopt'
 
 from __future__ import annotations
 
+import ctypes
+import glob
 import hashlib
+import os
 from collections import OrderedDict
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import casadi as ca
@@ -183,6 +187,11 @@ def active_set_newton(
     ``constr_tol`` the constraint residual ``|g - b|`` (max norms, in the NLP's scaled units).
     ``iterations`` counts the Newton steps taken.
     """
+    with _one_blas_thread():
+        return _newton(kkt, p, start, lbx, ubx, b, tol, constr_tol, c, max_iter)
+
+
+def _newton(kkt, p, start, lbx, ubx, b, tol, constr_tol, c, max_iter) -> NewtonResult:
     x, z, lam = (np.array(a, dtype=float).ravel() for a in start)
     n, m = len(x), len(b)
     lower, upper = np.isfinite(lbx), np.isfinite(ubx)
@@ -229,3 +238,44 @@ def active_set_newton(
         x = x + dx
         x[up], x[lo] = ubx[up], lbx[lo]  # exactly at the bounds
     return NewtonResult(x, z, lam, g, False, max_iter, f"no convergence in {max_iter} steps")
+
+
+def _numpy_openblas():
+    """The thread-count getter and setter of the OpenBLAS that numpy's wheels bundle, or None
+    (another BLAS, another platform's file names)."""
+    folder = os.path.dirname(os.path.dirname(np.__file__))
+    for path in glob.glob(os.path.join(folder, "numpy.libs", "lib*openblas*.so*")):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for prefix, suffix in (("scipy_openblas_", "64_"), ("openblas_", "64_"), ("openblas_", "")):
+            get = getattr(lib, f"{prefix}get_num_threads{suffix}", None)
+            put = getattr(lib, f"{prefix}set_num_threads{suffix}", None)
+            if get is not None and put is not None:
+                get.restype, put.argtypes = ctypes.c_int, [ctypes.c_int]
+                return get, put
+    return None
+
+
+_OPENBLAS = _numpy_openblas()
+
+
+@contextmanager
+def _one_blas_thread():
+    """numpy's BLAS on one thread for a while: the Newton steps' matrices (about 140 rows) are
+    too small for threads, whose start and waiting made a dense solve 3 to 4 times slower
+    (0.44 against 0.13 ms at 140 rows, 2.6 against 0.6 ms at 237, on two busy cores)."""
+    if _OPENBLAS is None:
+        yield
+        return
+    get, put = _OPENBLAS
+    threads = get()
+    if threads <= 1:
+        yield
+        return
+    put(1)
+    try:
+        yield
+    finally:
+        put(threads)
