@@ -302,11 +302,12 @@ def path_geometry(
             },
             as_opensim=np.tile(np.arange((1 + double) * f) >= f, len(members)),
         )
+        every_length = both.length()  # row by row: each muscle's rows as they would alone
         for n, i in enumerate(members):
             start = n * (1 + double) * f
             nodes = both.rows(np.arange(start, start + f))
-            shown = both.rows(np.arange(start + f, start + 2 * f)) if double else nodes
-            solved[i] = nodes, shown.length()
+            shown = start + f if double else start
+            solved[i] = nodes, every_length[shown : shown + f]
     nodes_out = {}
     for i, (name, path) in enumerate(zip(muscles, paths, strict=True)):
         nodes, lengths[:, i] = solved[i]
