@@ -238,3 +238,76 @@ def test_contact_under_superior_load_is_on_the_dome():
 def test_invalid_arguments(kwargs):
     with pytest.raises(ValueError):
         lunate_surface(**kwargs)
+
+
+def _whole_lattice(monkeypatch, **kwargs):
+    """The lunate as triangulated before: the convex hull of the whole Fibonacci lattice."""
+    from hipocp.generic import cartilage
+
+    with monkeypatch.context() as m:
+        m.setattr(cartilage, "_local_hull", lambda *args: None)
+        return lunate_surface(**kwargs)
+
+
+def _by_face(mesh):
+    key = np.sort(mesh.faces, axis=1)
+    return np.lexsort(key.T[::-1]), key
+
+
+def _lunate_cases():
+    from hipocp.studies.distributions import ContactDistributions
+
+    draws = ContactDistributions()
+    cases = [{}, {"fossa": False}, {"coverage_deg": 120.0}, {"coverage_deg": 60.0}]
+    cases += [{"inclination_deg": 35.0, "anteversion_deg": 35.0, "n_faces": 600}]
+    for i in range(12):  # the Monte Carlo study's first draws
+        s = draws.sample(0, i)
+        cases.append(
+            {k: s[k] for k in ("head_radius_m", "inclination_deg", "anteversion_deg")}
+            | {"coverage_deg": s["coverage_deg"], "radius_m": s["head_radius_m"]}
+        )
+    return cases
+
+
+@pytest.mark.parametrize("kwargs", _lunate_cases())
+def test_local_triangulation_gives_the_whole_lattices_faces(monkeypatch, kwargs):
+    from hipocp.generic import cartilage
+
+    calls = []
+    local = cartilage._local_hull
+
+    def spy(*args):
+        calls.append(local(*args))
+        return calls[-1]
+
+    monkeypatch.setattr(cartilage, "_local_hull", spy)
+    new = lunate_surface(**kwargs)
+    assert calls and all(faces is not None for faces in calls)  # the local hull was used
+    old = _whole_lattice(monkeypatch, **kwargs)
+    np.testing.assert_array_equal(new.points_m, old.points_m)
+    (i_new, f_new), (i_old, f_old) = _by_face(new), _by_face(old)
+    np.testing.assert_array_equal(f_new[i_new], f_old[i_old])
+    scale = old.areas_m2.max()
+    np.testing.assert_allclose(new.areas_m2[i_new], old.areas_m2[i_old], rtol=0, atol=1e-14 * scale)
+    np.testing.assert_allclose(new.normals[i_new], old.normals[i_old], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(new.centroids_m[i_new], old.centroids_m[i_old], rtol=0, atol=1e-16)
+    cart_new = generic_cartilage(**{k: v for k, v in kwargs.items() if k != "radius_m"})
+    with monkeypatch.context() as m:
+        m.setattr(cartilage, "_local_hull", lambda *args: None)
+        cart_old = generic_cartilage(**{k: v for k, v in kwargs.items() if k != "radius_m"})
+    (i_new, _), (i_old, _) = _by_face(cart_new.mesh), _by_face(cart_old.mesh)
+    np.testing.assert_allclose(cart_new.face_gap_m[i_new], cart_old.face_gap_m[i_old], atol=1e-18)
+    np.testing.assert_allclose(
+        cart_new.face_x_m[i_new], cart_old.face_x_m[i_old], rtol=0, atol=1e-17
+    )
+
+
+def test_local_triangulation_falls_back_where_its_subset_is_most_of_the_sphere(monkeypatch):
+    from hipocp.generic import cartilage
+
+    calls = []
+    local = cartilage._local_hull
+    monkeypatch.setattr(cartilage, "_local_hull", lambda *a: calls.append(local(*a)) or calls[-1])
+    mesh = lunate_surface(coverage_deg=170.0, fossa=False, n_faces=400)
+    assert calls and calls[0] is None  # nearly the whole sphere: the whole lattice's hull
+    assert len(mesh.faces) == pytest.approx(400, rel=0.02)

@@ -261,12 +261,27 @@ def _fibonacci_sphere(n: int) -> np.ndarray:
     return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
 
 
-def _triangulate(n_points: int, keep) -> SurfaceMesh:
-    from scipy.spatial import ConvexHull
+#: Points of the lattice triangulated around the lunate, beyond its rim and into its fossa: this
+#: many lattice spacings (``sqrt(4 pi / N)`` rad), several times the largest face's circumradius.
+_HULL_MARGIN = 3.0
 
+
+def _triangulate(n_points: int, keep, region=None) -> SurfaceMesh:
+    """The faces of the convex hull of the ``n_points`` Fibonacci lattice whose centroid
+    ``keep`` selects, oriented toward the centre.
+
+    With ``region`` (pole, rim angle, fossa centre or None, fossa radius: the lunate's cap and
+    its hole) only the lattice points within :data:`_HULL_MARGIN` spacings of the cap and
+    out of the fossa are triangulated (:func:`_local_hull`, a third of the points for the
+    default angles); the faces are those of the whole lattice's hull, in another order.
+    """
     unit = _fibonacci_sphere(n_points)
-    faces = ConvexHull(unit).simplices
-    faces = faces[keep(unit[faces].mean(axis=1))]
+    faces = None if region is None else _local_hull(unit, keep, region)
+    if faces is None:
+        from scipy.spatial import ConvexHull
+
+        faces = ConvexHull(unit).simplices
+        faces = faces[keep(unit[faces].mean(axis=1))]
     used, faces = np.unique(faces, return_inverse=True)
     faces = faces.reshape(-1, 3)
     pts = unit[used]
@@ -275,6 +290,53 @@ def _triangulate(n_points: int, keep) -> SurfaceMesh:
     outward = np.einsum("ij,ij->i", np.cross(b - a, c - a), a + b + c) > 0
     faces[outward] = faces[outward][:, [0, 2, 1]]
     return SurfaceMesh(points_m=pts, faces=faces)
+
+
+def _local_hull(unit: np.ndarray, keep, region) -> np.ndarray | None:
+    r"""The kept faces of the whole lattice's convex hull from the hull of the points near the
+    lunate only, or None where that cannot be shown (then the whole lattice is triangulated).
+
+    A facet of the hull of a subset :math:`S` of the lattice whose circumscribed spherical cap
+    (the sphere beyond its plane: centre its outward normal :math:`n`, angular radius
+    :math:`\alpha = \arccos(n \cdot x)`) lies where every lattice point is in :math:`S` has no
+    lattice point beyond its plane, so it is a facet of the whole hull; every kept facet is
+    checked so. Conversely a facet of the whole hull near the lunate has its vertices in
+    :math:`S` and is a facet of the subset's hull, provided its cap is narrower than the
+    margin (the lattice's caps are under a lattice spacing: facets with wider caps are the
+    lids over the subset's rim and fossa hole, and are left out). Faces are given in a
+    canonical order (by their sorted vertices), each starting at its smallest vertex index.
+    """
+    from scipy.spatial import ConvexHull
+
+    pole, rim, fossa_centre, fossa_radius = region
+    margin = _HULL_MARGIN * np.sqrt(4.0 * np.pi / len(unit))
+    outer = min(rim + margin, np.pi)
+    inner = fossa_radius - margin if fossa_centre is not None else 0.0
+    chosen = unit @ pole >= np.cos(outer)
+    if inner > 0:
+        chosen &= unit @ fossa_centre <= np.cos(inner)
+    index = np.flatnonzero(chosen)
+    if not 4 <= index.size <= 0.8 * len(unit):
+        return None
+    hull = ConvexHull(unit[index])
+    # the lids over the subset's rim and fossa hole are planes far inside the sphere
+    small = -hull.equations[:, 3] > np.cos(margin)
+    faces, planes = index[hull.simplices[small]], hull.equations[small]
+    kept = keep(unit[faces].mean(axis=1))
+    faces, planes = faces[kept], planes[kept]
+    if faces.size == 0:
+        return None
+    normal, dist = planes[:, :3], -planes[:, 3]
+    alpha = np.arccos(np.clip(dist, -1.0, 1.0))
+    slack = 1e-9  # rad: a cap touching the border is not taken as inside it
+    inside = np.arccos(np.clip(normal @ pole, -1.0, 1.0)) + alpha <= outer - slack
+    if inner > 0:
+        inside &= np.arccos(np.clip(normal @ fossa_centre, -1.0, 1.0)) - alpha >= inner + slack
+    if not inside.all():
+        return None
+    first = np.argmin(faces, axis=1)  # rotate (orientation kept) to start at the smallest
+    faces = np.take_along_axis(faces, (first[:, None] + np.arange(3)) % 3, axis=1)
+    return faces[np.lexsort(np.sort(faces, axis=1).T[::-1])]
 
 
 def lunate_surface(
@@ -349,13 +411,21 @@ def lunate_surface(
     def keep(directions):
         return in_lunate(directions, **orientation, **geometry)
 
+    pole = -opening_axis(**orientation)
+    fossa_centre = None
+    if fossa:
+        _, e0, _ = acetabular_frame(**orientation)
+        off = np.radians(fossa_offset_deg)
+        fossa_centre = np.cos(off) * pole + np.sin(off) * e0
+    region = (pole, np.radians(coverage_deg), fossa_centre, np.radians(fossa_radius_deg))
+
     # a hull of N sphere points has 2N - 4 faces; aim at n_faces inside the region, then correct
     fraction = lunate_solid_angle(**geometry) / (4.0 * np.pi)
     n_points = max(int(round(n_faces / (2.0 * fraction))), 16)
-    mesh = _triangulate(n_points, keep)
+    mesh = _triangulate(n_points, keep, region)
     if len(mesh.faces) and abs(len(mesh.faces) - n_faces) > 0.01 * n_faces:
         n_points = max(int(round(n_points * n_faces / len(mesh.faces))), 16)
-        mesh = _triangulate(n_points, keep)
+        mesh = _triangulate(n_points, keep, region)
     if len(mesh.faces) == 0:
         raise ValueError("the lunate region is empty for these angles")
     radius = head_radius_m + thickness_m if radius_m is None else radius_m
