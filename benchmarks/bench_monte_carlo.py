@@ -26,10 +26,12 @@ import time
 from pathlib import Path
 
 
-def _cpu() -> float:
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    children = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+def _cpu(who=None) -> float:
+    """CPU seconds of this process and its reaped children, or of ``who`` alone."""
+    if who is not None:
+        use = resource.getrusage(who)
+        return use.ru_utime + use.ru_stime
+    return _cpu(resource.RUSAGE_SELF) + _cpu(resource.RUSAGE_CHILDREN)
 
 
 def parts(n_samples: int, instants: int, *, nlp_per_sample: bool = False) -> None:
@@ -119,7 +121,7 @@ def main(argv=None) -> None:
     from hipocp.studies.montecarlo import monte_carlo
 
     load0 = os.getloadavg()[0]
-    t0, c0 = time.perf_counter(), _cpu()
+    t0, c0, own0 = time.perf_counter(), _cpu(), _cpu(resource.RUSAGE_SELF)
     problem = study_problem(None, n_instants=args.instants)
     with tempfile.TemporaryDirectory() as tmp:
         with dask_client(ClusterOptions(workers=args.workers)) as client:
@@ -132,7 +134,7 @@ def main(argv=None) -> None:
                 progress=False,
                 figures=False,
             )
-        wall, cpu = time.perf_counter() - t0, _cpu() - c0
+        wall, cpu, own = time.perf_counter() - t0, _cpu() - c0, _cpu(resource.RUSAGE_SELF) - own0
         metas = [
             json.loads(p.read_text())["meta"] for p in (Path(tmp) / "mc" / "samples").glob("s*")
         ]
@@ -151,6 +153,8 @@ def main(argv=None) -> None:
         ("cluster start (wall)", t_ready - t0, None),
         ("CPU, whole process tree", cpu, cpu / n),
         ("CPU, the tasks (sum over samples)", task_cpu, task_cpu / n),
+        ("CPU, this process (client and scheduler: samples drawn, results stored)", own, own / n),
+        ("CPU, the nannies and workers but their tasks", cpu - own - task_cpu, None),
         ("Ipopt wall inside the tasks (sum)", solve, solve / n),
     ]
     for name, s, per in rows:
