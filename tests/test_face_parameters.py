@@ -130,3 +130,16 @@ def test_monte_carlo_sample_is_the_same_with_the_faces_as_parameters():
                 assert shared[key] == value, key
     assert face_capacity(2400) == 2448
     assert face_capacity(2400, 2500) == 2550
+
+
+def test_cache_keys_follow_the_problems_content_not_its_objects():
+    from hipocp.studies.engine import start_signature, structural_signature
+
+    a, b = default_problem(n_instants=3), default_problem(n_instants=3)
+    assert a.model is not b.model
+    assert start_signature(a) == start_signature(b)
+    assert structural_signature(a) == structural_signature(b)
+    assert start_signature(a) != start_signature(a.with_instants(4))
+    lighter = replace(a, model=replace(a.model, body_mass_kg=a.model.body_mass_kg * 0.9))
+    assert structural_signature(a) != structural_signature(lighter)
+    assert structural_signature(a, face_capacity=2448) != structural_signature(a)

@@ -82,10 +82,33 @@ def structural_signature(problem: Problem, *, face_capacity: int | None = None) 
             np.ascontiguousarray(cart.face_centres_m).tobytes(),
             cart.face_kappa.tobytes(),
         )
-    blob = cloudpickle.dumps(
-        (problem.model, problem.mode, problem.terms, problem.options, contact), protocol=5
-    )
+    parts = [_digest(problem.model), _digest(problem.terms), _digest(problem.options)]
+    blob = cloudpickle.dumps((parts, problem.mode, contact), protocol=5)
     return hashlib.sha256(blob).hexdigest()[:16]
+
+
+_DIGESTS: OrderedDict[int, tuple[object, bytes]] = OrderedDict()
+_DIGEST_LOCK = threading.Lock()
+
+
+def _digest(obj) -> bytes:
+    """SHA-256 of the pickled ``obj`` (a frozen part of a problem: its model, trial, terms or
+    options), remembered by identity for the few objects seen last: a study's runs share
+    these parts of its base problem, and pickling the model and trial took about 3 ms per
+    run. The object is kept with its digest, so that its identity is not reused."""
+    import cloudpickle
+
+    with _DIGEST_LOCK:
+        hit = _DIGESTS.get(id(obj))
+        if hit is not None and hit[0] is obj:
+            _DIGESTS.move_to_end(id(obj))
+            return hit[1]
+    digest = hashlib.sha256(cloudpickle.dumps(obj, protocol=5)).digest()
+    with _DIGEST_LOCK:
+        _DIGESTS[id(obj)] = (obj, digest)
+        while len(_DIGESTS) > 4 * _CACHE_SIZE:
+            _DIGESTS.popitem(last=False)
+    return digest
 
 
 class _WorkerState(threading.local):
@@ -135,17 +158,9 @@ def start_signature(problem: Problem) -> str:
     number of instants, objective parameter values); not the cartilage."""
     import cloudpickle
 
+    parts = [_digest(getattr(problem, k)) for k in ("model", "terms", "options", "trial")]
     blob = cloudpickle.dumps(
-        (
-            problem.model,
-            problem.mode,
-            problem.terms,
-            problem.options,
-            problem.trial,
-            problem.n_instants,
-            problem.parameter_values,
-        ),
-        protocol=5,
+        (parts, problem.mode, problem.n_instants, problem.parameter_values), protocol=5
     )
     return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -170,9 +185,8 @@ def cached_stance(problem: Problem) -> Problem:
 
     if isinstance(problem.trial, StanceLoads):
         return problem
-    blob = cloudpickle.dumps(
-        (problem.model, problem.trial, problem.n_instants, problem.inertia), protocol=5
-    )
+    parts = [_digest(problem.model), _digest(problem.trial)]
+    blob = cloudpickle.dumps((parts, problem.n_instants, problem.inertia), protocol=5)
     stance = _lru(_STATE.stances, hashlib.sha256(blob).hexdigest()[:16], problem.stance_loads)
     return replace(problem, trial=stance)
 
