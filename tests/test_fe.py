@@ -275,6 +275,33 @@ def test_corner_field_carries_the_load_of_a_nearly_incompressible_layer(tmp_path
 
 
 @needs_ccx
+def test_corner_field_of_a_wide_incompressible_layer_is_the_thin_layer_theory(tmp_path):
+    """h = 1 mm, R = 250 mm, 200 N, nu = 0.49, on a disc of 14 mm radius (the contact about
+    6 mm across in radius): the FE's corner field against the thin bonded layer, derived and
+    checked on its own against the exact layer symbol (test_thin_layer.py); the all-node
+    field peaks well above both."""
+    from shared_inputs import disc_cartilage, disc_mesh
+
+    from hipocp.contact.fe_verify import thin_layer_case
+    from hipocp.contact.thin_layer import contact_summary, thin_layer, thin_layer_at_force
+
+    fe, _ = thin_layer_case(
+        poisson=0.49, size_m=1.5e-3, disc_radius_m=14e-3, workdir=tmp_path, reuse=False
+    )
+    cart = disc_cartilage(
+        disc_mesh(14e-3, 0.5e-3), head_radius_m=0.25, thickness_m=1e-3, poisson=0.49
+    )
+    layer = thin_layer(cart, curvature=False)
+    state = thin_layer_at_force(layer, np.array([0.0, 0.0, 200.0]))
+    thin = contact_summary(layer, state)
+    assert fe.peak_pressure_pa == pytest.approx(thin["peak_pressure_pa"], rel=0.04)
+    assert -fe.translation_m[2] == pytest.approx(-state.translation_m[2], rel=0.05)
+    assert fe.contact_area_m2 == pytest.approx(thin["contact_area_m2"], rel=0.15)
+    assert fe.info["pressure_resultant_err_pct"] < 1.5
+    assert fe.info["stress_field"]["peak_pressure_mpa"] * 1e6 > 1.12 * fe.peak_pressure_pa
+
+
+@needs_ccx
 def test_touching_pair_carries_the_load_it_is_given(tmp_path):
     """Segmented-like surfaces that touch and interpenetrate at zero translation: with the
     offset master and the layer's normal stress as the pressure, the pressure field's

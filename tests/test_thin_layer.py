@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.optimize import minimize
-from scipy.spatial import Delaunay
+from shared_inputs import disc_cartilage, disc_mesh
 
 from hipocp.contact.fe_compare import reduced_at_force
 from hipocp.contact.foundation import Cartilage, SurfaceMesh, contact_state, penetration
@@ -21,40 +21,6 @@ from hipocp.contact.thin_layer import (
     thin_layer_state,
 )
 from hipocp.generic.cartilage import lunate_surface
-
-
-def disc_mesh(radius_m: float, spacing_m: float) -> SurfaceMesh:
-    """A flat disc in z = 0 (normals +z): rings of points about the origin, Delaunay
-    triangulated (irregular, many triangles far from equilateral)."""
-    pts = [np.zeros((1, 2))]
-    for r in np.arange(spacing_m, radius_m + 1e-12, spacing_m):
-        n = int(round(2 * np.pi * r / spacing_m))
-        t = np.arange(n) * 2 * np.pi / n + 0.37 * r / spacing_m
-        pts.append(np.column_stack([r * np.cos(t), r * np.sin(t)]))
-    xy = np.vstack(pts)
-    tri = Delaunay(xy).simplices
-    a, b, c = (xy[tri[:, k]] for k in range(3))
-    ccw = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0] > 0
-    tri = np.where(ccw[:, None], tri, tri[:, [0, 2, 1]])
-    used, faces = np.unique(tri, return_inverse=True)
-    pts = np.column_stack([xy[used], np.zeros(len(used))])
-    return SurfaceMesh(points_m=pts, faces=faces.reshape(-1, 3))
-
-
-def disc_cartilage(mesh, *, head_radius_m, thickness_m, poisson, modulus_pa=10e6):
-    """The disc under a sphere of radius R touching it at the origin (gap |x - c| - R)."""
-    centre = np.array([0.0, 0.0, head_radius_m])
-    gap = np.linalg.norm(mesh.centroids_m - centre, axis=1) - head_radius_m
-    return Cartilage(
-        mesh=mesh,
-        head_centre_m=tuple(centre),
-        head_radius_m=head_radius_m,
-        thickness_m=thickness_m,
-        modulus_pa=modulus_pa,
-        poisson=poisson,
-        gap_m=gap,
-        name="disc",
-    )
 
 
 def test_exact_layer_symbol_limits_and_expansion():
