@@ -54,20 +54,21 @@ from hipocp.buffers import NumpyFunction
 
 
 def kkt_function(
-    x, p, f, g, lam, *, placeholder=None, value=None, extra_jacobian=None, extra_hessian=None
+    x, p, f, g, lam, *, placeholders=(), values=(), extra_jacobian=None, extra_hessian=None
 ) -> KKTFunction:
     r"""The gradient, constraints, Jacobian and Hessian of the Lagrangian :math:`f + \lambda^T
     g` (CasADi expressions of the symbols ``x`` and ``p``; ``lam`` the multipliers' symbol)
     as one Function of ``(x, p, lam)``.
 
-    ``g`` may hold a ``placeholder`` symbol for a term whose value is ``value`` and whose
-    derivatives are written by hand: the automatic derivatives are taken with the placeholder
-    held fixed, ``extra_jacobian`` and ``extra_hessian`` (matrices, n_g x n_x and n_x x n_x) are
-    added to them, and ``value`` replaces the placeholder everywhere.
+    ``g`` may hold ``placeholders``, symbols for terms whose values are ``values`` and whose
+    derivatives are written by hand: the automatic derivatives are taken with the placeholders
+    held fixed, ``extra_jacobian`` and ``extra_hessian`` (matrices, n_g x n_x and n_x x n_x, the
+    Hessian whole) are added to them, and the values replace the placeholders everywhere.
     """
-    grad, g, jac, hess = _automatic_parts(x, p, f, g, lam, placeholder)
-    if placeholder is not None:
-        grad, g, jac, hess = ca.substitute([grad, g, jac, hess], [placeholder], [value])
+    placeholders, values = list(placeholders), list(values)
+    grad, g, jac, hess = _automatic_parts(x, p, f, g, lam, placeholders)
+    if placeholders:
+        grad, g, jac, hess = ca.substitute([grad, g, jac, hess], placeholders, values)
     if extra_jacobian is not None:
         jac = jac + extra_jacobian
     if extra_hessian is not None:
@@ -90,18 +91,20 @@ _DERIVATIVES: OrderedDict[str, ca.Function] = OrderedDict()
 a study builds an NLP per sampled cartilage, whose equilibrium graph is the same)."""
 
 
-def _automatic_parts(x, p, f, g, lam, placeholder):
+def _automatic_parts(x, p, f, g, lam, placeholders):
     """Gradient, constraints, Jacobian and upper triangle of the Hessian of the Lagrangian by
     CasADi's automatic derivatives.
 
     An MX graph is expanded to scalar operations where it can be, and differentiated as such:
-    the derivatives are an SX Function called from the MX graph (55 000 scalar operations for
-    the default's muscles, evaluated in 0.18 ms, against about 0.3 ms for the MX derivatives of
-    their matrix operations). Differentiating takes about 45 ms; the Function is kept for the
-    next graph of the same digest (the serialised MX graph: every constant in it)."""
+    the derivatives are an SX Function called from the MX graph (a few thousand operations
+    for the default's loads, ligaments and objective once the muscle lines and the contact are
+    placeholders: :mod:`hipocp.coupled_kkt`; 55 000 with the muscle lines in it, evaluated in
+    0.18 ms, against about 0.3 ms for the MX derivatives of their matrix operations). The
+    Function is kept for the next graph of the same digest (the serialised MX graph: every
+    constant in it)."""
     if not isinstance(x, ca.MX):
         return _plain_parts(x, f, g, lam)
-    inputs = [x, p] + ([] if placeholder is None else [placeholder])
+    inputs = [x, p, *placeholders]
     base = ca.Function("kkt_base", inputs, [f, g])
     key = hashlib.sha1(base.serialize().encode()).hexdigest()
     fn = _DERIVATIVES.get(key)

@@ -39,8 +39,9 @@ from hipocp.buffers import NumpyFunction
 from hipocp.contact import facesum
 from hipocp.contact.foundation import Cartilage, contact_state
 from hipocp.contact.inverse import ContactOnlySolver, contact_only_solver
+from hipocp.coupled_kkt import coupled_kkt
 from hipocp.model import Model, MuscleSet
-from hipocp.newton import KKTFunction, kkt_function
+from hipocp.newton import KKTFunction
 from hipocp.objectives import Context, Term, check_terms
 from hipocp.trial import InstantLoads
 
@@ -637,9 +638,14 @@ def build_instant_nlp(
     hip_forces = forces[hip]
     e = muscle_directions(pelvis_pts[:, hip], leg_pts[:, hip] + ca.repmat(u, 1, m_hip))
     arm = leg_pts[:, hip] - ca.repmat(ca.DM(c0), 1, m_hip)  # (s_j + u) - c(u)
-    force_eq = e @ hip_forces + grf + weight + f_in + f_contact
+    line_force, line_moment = e @ hip_forces, ca.cross(arm, e, 1) @ hip_forces
+    lines = None  # the muscle lines as placeholders, for the Newton steps' derivatives by hand
+    if hand is not None and options.newton and S is ca.MX:
+        lines = (S.sym("line_force", 3), S.sym("line_moment", 3))
+        line_force, line_moment = lines  # replaced by the lines' expressions below
+    force_eq = line_force + grf + weight + f_in + f_contact
     moment_eq = (
-        ca.cross(arm, e, 1) @ hip_forces
+        line_moment
         + ca.cross(cop - centre, grf)
         + m_free
         + ca.cross(com - centre, weight + f_in)
@@ -710,11 +716,25 @@ def build_instant_nlp(
             g_faces = facesum.parametric_force_function(face_capacity, smoothing)
             force = hand[1] * g_faces(u, *faces[:6])
             parts = facesum.parametric_contact_parts(face_capacity, smoothing)
-        if options.newton and options.graph == "MX" and np.array_equal(lbg, ubg):
+        placeholders, replacements = [hand[0]], [force]
+        if lines is not None:
+            placeholders += list(lines)
+            replacements += [e @ hip_forces, ca.cross(arm, e, 1) @ hip_forces]
+        if lines is not None and np.array_equal(lbg, ubg):
             face_in = [] if face_capacity is None else faces[:6]
-            kkt = (x, p, objective, g, hand, parts, face_in, u_mm, sl_u, bw)
-            newton = _newton_kkt(*kkt)
-        g = ca.substitute(g, hand[0], force)
+            newton = coupled_kkt(
+                x,
+                p,
+                objective,
+                g,
+                contact=(hand[0], hand[1], parts, face_in),
+                lines=(*lines, pelvis_pts[:, hip], leg_pts[:, hip], f_bw[hip], c0),
+                u_mm=u_mm,
+                sl_u=sl_u,
+                hip_columns=hip,
+                bw=bw,
+            )
+        g = ca.substitute([g], placeholders, replacements)[0]
     nlp = {"x": x, "p": p, "f": objective, "g": g}
     quadratic = None
     if not coupled and options.qp:  # rigid: equilibrium linear in the unknowns
@@ -758,35 +778,6 @@ def build_instant_nlp(
         face_parameters=None
         if face_capacity is None
         else facesum.face_table(cartilage, face_capacity).ravel(),
-    )
-
-
-def _newton_kkt(x, p, objective, g, hand, parts, face_in, u_mm, sl_u, bw) -> KKTFunction:
-    """The KKT parts of the coupled NLP for :func:`hipocp.newton.active_set_newton`, with the
-    contact force's Jacobian and Hessian term by hand (``parts``: :func:`hipocp.contact.facesum.
-    contact_parts`, or its parametric form with the face inputs ``face_in``): the force enters
-    the first three constraints (force equilibrium, in BW) as ``K / h * G(u)``, ``u`` in mm in
-    the unknowns."""
-    placeholder, scale = hand
-    lam = ca.MX.sym("lam_g", g.numel())
-    parts = parts(u_mm * 1e-3, lam[:3], *face_in)
-    rows = ca.DM.zeros(g.numel(), 3)
-    rows[:3, :3] = ca.DM.eye(3)
-    cols = ca.DM.zeros(3, x.numel())
-    cols[:, sl_u] = ca.DM.eye(3)
-    rows, cols = ca.sparsify(rows), ca.sparsify(cols)
-    jac = rows @ (scale * 1e-3 / bw * parts[1]) @ cols
-    hess = cols.T @ (scale * 1e-6 / bw * parts[2]) @ cols
-    return kkt_function(
-        x,
-        p,
-        objective,
-        g,
-        lam,
-        placeholder=placeholder,
-        value=scale * parts[0],
-        extra_jacobian=jac,
-        extra_hessian=hess,
     )
 
 

@@ -3,6 +3,8 @@ the coupled solve with it against Ipopt at a tight tolerance."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -11,7 +13,7 @@ from scipy.optimize import brentq
 import hipocp.solve as solve_module
 from hipocp.newton import NewtonResult, active_set_newton, kkt_function
 from hipocp.problem import default_problem
-from hipocp.solve import solve
+from hipocp.solve import build_nlp, solve
 
 
 def _kkt(f_of, g_of, n, n_p):
@@ -73,8 +75,8 @@ def test_hand_written_term_gives_the_automatic_derivatives():
     grad_term = ca.horzcat(0, c * x[2], s)  # of sin(x1) x2
     hess_term = lam[0] * ca.blockcat([[0, 0, 0], [0, -s * x[2], c], [0, c, 0]])
     hand = kkt_function(
-        x, p, f, ca.vertcat(x[0] + held, x[0] * x[2]), lam, placeholder=held,
-        value=s * x[2], extra_jacobian=ca.vertcat(grad_term, ca.DM.zeros(1, 3)),
+        x, p, f, ca.vertcat(x[0] + held, x[0] * x[2]), lam, placeholders=[held],
+        values=[s * x[2]], extra_jacobian=ca.vertcat(grad_term, ca.DM.zeros(1, 3)),
         extra_hessian=hess_term,
     )  # fmt: skip
     point = (np.array([0.3, 1.1, -0.7]), np.array([0.2]), np.array([1.5, -0.4]))
@@ -123,13 +125,36 @@ def test_failed_newton_instant_goes_to_ipopt(monkeypatch):
     def failing(kkt, p, start, **kw):
         return NewtonResult(start[0], start[1], start[2], np.zeros(8), False, 3, "made to fail")
 
+    problem = default_problem(n_instants=4)
+    nlp = build_nlp(problem)
+    reference = solve(problem, nlp=replace(nlp, newton=None), progress=False)  # Ipopt only
     monkeypatch.setattr(solve_module, "active_set_newton", failing)
-    res = solve(default_problem(n_instants=4), progress=False)
+    res = solve(problem, nlp=nlp, progress=False)
     assert res.solved.all()
     assert all(r.status == "Solve_Succeeded" for r in res.records)
-    reference = solve(default_problem(n_instants=4).with_options(newton=False), progress=False)
     # Ipopt from the same warm start: the same iterates, plus the three failed Newton steps
     assert [r.iterations for r in res.records[1:]] == [
         r.iterations + 3 for r in reference.records[1:]
     ]
     np.testing.assert_array_equal(res.forces_n, reference.forces_n)
+
+
+def test_kkt_parts_by_hand_equal_the_automatic_ones():
+    # the coupled NLP's Newton parts (contact and muscle lines by hand) against CasADi's
+    # derivatives of the NLP Ipopt solves, at a loaded instant's solution and other multipliers
+    problem = default_problem(n_instants=11).prepared()
+    nlp = build_nlp(problem)
+    res = solve(problem, nlp=nlp, progress=False)
+    graph = nlp.solvers._nlp
+    x_sym, g = graph["x"], graph["g"]
+    auto = kkt_function(x_sym, graph["p"], graph["f"], g, ca.MX.sym("lam", g.numel()))
+    k = 5
+    lay, bw = nlp.layout, res.body_weight_n
+    x = np.zeros(lay.n_x)
+    x[lay.forces] = res.forces_n[k] / bw
+    x[lay.translation] = 1e3 * res.translation_m[k]
+    pk = nlp.parameter_vector(problem.stance_loads().loads[k])
+    lam = np.random.default_rng(3).normal(size=g.numel())
+    assert np.abs(res.translation_m[k]).max() > 1e-5 and res.forces_n[k].max() > 100
+    for a, b in zip(auto(x, pk, lam), nlp.newton(x, pk, lam), strict=True):
+        np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-12 * max(1.0, np.abs(a).max()))
