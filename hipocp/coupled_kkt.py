@@ -67,12 +67,7 @@ def muscle_line_parts(pelvis, leg, u, f, lam_f, lam_m, centre):
     ew = e * ca.repmat(w, 3, 1)
     d_force = -(ca.sum2(w) * ca.DM.eye(3) - ew @ e.T)
     arm_w = ca.sum2(arm * ca.repmat(w, 3, 1))
-    skew = ca.vertcat(
-        ca.horzcat(0, -arm_w[2], arm_w[1]),
-        ca.horzcat(arm_w[2], 0, -arm_w[0]),
-        ca.horzcat(-arm_w[1], arm_w[0], 0),
-    )
-    d_moment = -(skew - (arm_e * ca.repmat(w, 3, 1)) @ e.T)
+    d_moment = -(_skew(arm_w) - (arm_e * ca.repmat(w, 3, 1)) @ e.T)
     b = ca.repmat(lam_f, 1, m) + ca.cross(ca.repmat(lam_m, 1, m), arm, 1)
     c = ca.sum1(b * e)  # 1 x M
     h_fu = -(b - e * ca.repmat(c, 3, 1)) / ca.repmat(length, 3, 1)
@@ -81,6 +76,71 @@ def muscle_line_parts(pelvis, leg, u, f, lam_f, lam_m, centre):
     h_uu = 3 * (e * ca.repmat(w2 * c, 3, 1)) @ e.T - ca.sum2(w2 * c) * ca.DM.eye(3)
     h_uu -= b @ ew2.T + ew2 @ b.T
     return e @ f, arm_e @ f, e, arm_e, d_force, d_moment, h_fu, h_uu
+
+
+def ligament_parts(pelvis, femur, u, slack, stiffness, toe_strain, lam_f, lam_m, centre):
+    r"""Values, derivatives and Lagrangian Hessian term of the capsule's springs (as
+    :func:`hipocp.nlp.ligament_loads`: tension :math:`T(\ell - \ell_0)` of
+    :func:`hipocp.muscles.ligaments.tension_n` along :math:`e_i`, femur ends moving with
+    :math:`u`).
+
+    With :math:`T'`, :math:`T''` the law's derivatives in the length,
+    :math:`\partial (T e)/\partial u = -T' e e^T - (T/\ell)(I - e e^T)` and the Hessian of
+    :math:`T c` (:math:`c = b \cdot e` as for the muscle lines)
+    :math:`T'' c\, e e^T + T' (e d^T + d e^T + c (I - e e^T)) / \ell + T (3 c e e^T - c I - b e^T
+    - e b^T) / \ell^2` with :math:`d = b - c e`. Returns ``(F, M, dF/du, dM/du, d2L/du2)``.
+    """
+    n = pelvis.shape[1]
+    r = pelvis - femur - ca.repmat(u, 1, n)
+    length = ca.sqrt(ca.sum1(r**2))  # 1 x L
+    e = r / ca.repmat(length, 3, 1)
+    arm = femur - ca.repmat(ca.DM(centre), 1, n)
+    arm_e = ca.cross(arm, e, 1)
+    slack, stiffness = slack.T, stiffness.T
+    toe = 2 * toe_strain * slack
+    stretch = length - slack
+    tension = _tension(stretch, stiffness, toe)
+    t1 = stiffness * ca.fmin(ca.fmax(stretch, 0), toe) / toe
+    t2 = stiffness / toe * (stretch > 0) * (stretch < toe)
+    w = tension / length
+    e1 = e * ca.repmat(t1 - w, 3, 1)  # (T' - T / l) e
+    d_force = -(ca.sum2(w) * ca.DM.eye(3) + e1 @ e.T)
+    arm_w = ca.sum2(arm * ca.repmat(w, 3, 1))
+    d_moment = -(_skew(arm_w) + (arm_e * ca.repmat(t1 - w, 3, 1)) @ e.T)
+    b = ca.repmat(lam_f, 1, n) + ca.cross(ca.repmat(lam_m, 1, n), arm, 1)
+    c = ca.sum1(b * e)
+    d = b - e * ca.repmat(c, 3, 1)
+    w1 = t1 / length
+    w2 = tension / length**2
+    ee = e * ca.repmat(t2 * c - w1 * c + 3 * w2 * c, 3, 1) @ e.T
+    mixed = (e * ca.repmat(w1, 3, 1)) @ d.T
+    h_uu = ee + mixed + mixed.T + ca.sum2(w1 * c - w2 * c) * ca.DM.eye(3)
+    h_uu -= b @ (e * ca.repmat(w2, 3, 1)).T + (e * ca.repmat(w2, 3, 1)) @ b.T
+    return e @ tension.T, arm_e @ tension.T, d_force, d_moment, h_uu
+
+
+def _tension(stretch, stiffness, toe):
+    from hipocp.muscles.ligaments import tension_n
+
+    return tension_n(stretch, stiffness, toe)
+
+
+def _skew(v):
+    return ca.vertcat(
+        ca.horzcat(0, -v[2], v[1]),
+        ca.horzcat(v[2], 0, -v[0]),
+        ca.horzcat(-v[1], v[0], 0),
+    )
+
+
+def _ligament_function(n: int, toe_strain: float, centre) -> ca.Function:
+    """:func:`ligament_parts` of ``n`` springs as an SX Function."""
+    shapes = [(3, n), (3, n), (3, 1), (n, 1), (n, 1), (3, 1), (3, 1)]
+    names = ["pelvis", "femur", "u", "slack", "stiffness", "lam_f", "lam_m"]
+    args = [ca.SX.sym(name, *shape) for name, shape in zip(names, shapes, strict=True)]
+    pelvis, femur, u, slack, stiffness, lam_f, lam_m = args
+    outputs = ligament_parts(pelvis, femur, u, slack, stiffness, toe_strain, lam_f, lam_m, centre)
+    return ca.Function("ligament_parts", args, list(outputs))
 
 
 def _line_function(m: int, centre) -> ca.Function:
@@ -98,7 +158,9 @@ def _LINE_INPUTS(m):
     ]
 
 
-def coupled_kkt(x, p, objective, g, *, contact, lines, u_mm, sl_u, hip_columns, bw) -> KKTFunction:
+def coupled_kkt(
+    x, p, objective, g, *, contact, lines, u_mm, sl_u, hip_columns, bw, ligaments=None
+) -> KKTFunction:
     """The KKT parts of the coupled NLP for :func:`hipocp.newton.active_set_newton`.
 
     ``contact = (placeholder, scale, parts, face_inputs)``: the contact force enters the first
@@ -108,7 +170,10 @@ def coupled_kkt(x, p, objective, g, *, contact, lines, u_mm, sl_u, hip_columns, 
     points, leg points, forces in BW, centre)``: the muscle lines of the hip-crossing
     elements, whose forces are the unknowns ``hip_columns``, enter the force and moment
     equations (constraints 0-2 and 3-5, in BW) as :func:`muscle_line_parts` gives them, by
-    hand. ``u_mm`` is the translation's symbol (mm) at ``sl_u`` of the unknowns.
+    hand. ``ligaments``, when given, ``(force placeholder, moment placeholder, pelvis points,
+    femur points, slack lengths, stiffnesses, toe strain, centre)``: the capsule's springs, the
+    same way (:func:`ligament_parts`). ``u_mm`` is the translation's symbol (mm) at ``sl_u`` of
+    the unknowns.
     """
     n_g, n_x = g.numel(), x.numel()
     lam = ca.MX.sym("lam_g", n_g)
@@ -133,6 +198,16 @@ def coupled_kkt(x, p, objective, g, *, contact, lines, u_mm, sl_u, hip_columns, 
         hess += cross + cross.T + cols_u.T @ (1e-6 * h_uu) @ cols_u
         placeholders += [f_ph, m_ph]
         values += [bw * lf, bw * lm]
+    if ligaments is not None:
+        f_ph, m_ph, pelvis, femur, slack, stiffness, toe_strain, centre = ligaments
+        parts = _ligament_function(pelvis.shape[1], toe_strain, centre)
+        lf, lm, df_u, dm_u, h_uu = parts(
+            pelvis, femur, u_mm * 1e-3, slack, stiffness, lam[:3], lam[3:6]
+        )
+        jac += (rows_f @ df_u + rows_m @ dm_u) @ (1e-3 / bw * cols_u)
+        hess += cols_u.T @ (1e-6 / bw * h_uu) @ cols_u
+        placeholders += [f_ph, m_ph]
+        values += [lf, lm]
     return kkt_function(
         x,
         p,

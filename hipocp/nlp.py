@@ -654,12 +654,15 @@ def build_instant_nlp(
         + reserve
     )
 
+    springs = None  # the ligaments as placeholders, for the Newton steps' derivatives by hand
     if n_lig:  # hip capsule ligaments: tension-only springs, femur ends move with u
         f_lig, m_lig = ligament_loads(
             lig_pelvis, lig_femur, u, ca.DM(c0), lig_slack, lig_k, model.ligaments.toe_strain
         )
-        force_eq += f_lig
-        moment_eq += m_lig
+        if lines is not None:
+            springs = (S.sym("ligament_force", 3), S.sym("ligament_moment", 3))
+        force_eq += f_lig if springs is None else springs[0]
+        moment_eq += m_lig if springs is None else springs[1]
 
     # objective
     ctx = Context(
@@ -720,6 +723,11 @@ def build_instant_nlp(
         if lines is not None:
             placeholders += list(lines)
             replacements += [e @ hip_forces, ca.cross(arm, e, 1) @ hip_forces]
+        if springs is not None:
+            placeholders += list(springs)
+            replacements += [f_lig, m_lig]
+            toe = model.ligaments.toe_strain
+            springs = (*springs, lig_pelvis, lig_femur, lig_slack, lig_k, toe, c0)
         if lines is not None and np.array_equal(lbg, ubg):
             face_in = [] if face_capacity is None else faces[:6]
             newton = coupled_kkt(
@@ -733,6 +741,7 @@ def build_instant_nlp(
                 sl_u=sl_u,
                 hip_columns=hip,
                 bw=bw,
+                ligaments=springs,
             )
         g = ca.substitute([g], placeholders, replacements)[0]
     nlp = {"x": x, "p": p, "f": objective, "g": g}

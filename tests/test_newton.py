@@ -139,10 +139,13 @@ def test_failed_newton_instant_goes_to_ipopt(monkeypatch):
     np.testing.assert_array_equal(res.forces_n, reference.forces_n)
 
 
-def test_kkt_parts_by_hand_equal_the_automatic_ones():
-    # the coupled NLP's Newton parts (contact and muscle lines by hand) against CasADi's
-    # derivatives of the NLP Ipopt solves, at a loaded instant's solution and other multipliers
-    problem = default_problem(n_instants=11).prepared()
+@pytest.mark.parametrize("slack", ["default", "neutral"])
+def test_kkt_parts_by_hand_equal_the_automatic_ones(slack):
+    # the coupled NLP's Newton parts (contact, muscle lines and ligaments by hand) against
+    # CasADi's derivatives of the NLP Ipopt solves, at an instant's solution and other
+    # multipliers; with the neutral slack lengths the capsule carries load there
+    kw = {} if slack == "default" else {"ligament_slack": slack}
+    problem = default_problem(n_instants=11, **kw).prepared()
     nlp = build_nlp(problem)
     res = solve(problem, nlp=nlp, progress=False)
     graph = nlp.solvers._nlp
@@ -156,5 +159,6 @@ def test_kkt_parts_by_hand_equal_the_automatic_ones():
     pk = nlp.parameter_vector(problem.stance_loads().loads[k])
     lam = np.random.default_rng(3).normal(size=g.numel())
     assert np.abs(res.translation_m[k]).max() > 1e-5 and res.forces_n[k].max() > 100
+    assert (res.ligament_forces_n[k].max() > 0.5) == (slack == "neutral")
     for a, b in zip(auto(x, pk, lam), nlp.newton(x, pk, lam), strict=True):
         np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-12 * max(1.0, np.abs(a).max()))
