@@ -89,7 +89,11 @@ def test_truncated_sample_is_named_and_recomputed(small, tmp_path):
         )
     assert (again.status, again.reused, again.computed) == ("complete", 1, 1)
     assert "sample_00001" in again.rejected
-    assert [r["peak_hcf_bw"] for r in again.rows] == [r["peak_hcf_bw"] for r in first.rows]
+    hcf_first, hcf_again = ([r["peak_hcf_bw"] for r in o.rows] for o in (first, again))
+    assert hcf_again[0] == hcf_first[0]  # read back as stored
+    # computed again, to the solver's tolerance: its instants now start from this process's
+    # last solution of that sample, not from sample 0's as in the first run
+    assert hcf_again[1] == pytest.approx(hcf_first[1], rel=1e-9)
     assert json.loads(bad.read_text())["format"] == FORMAT
 
 
