@@ -231,6 +231,8 @@ def path_geometry(
     warn_inside: bool = True,
     warn_coordinates: bool = True,
     as_opensim: bool = True,
+    poses: Mapping[str, tuple] | None = None,
+    motions: tuple | None = None,
 ) -> PathGeometry:
     r"""Lengths and moment arms of ``muscles`` about ``coordinates`` over the frames of ``q``.
 
@@ -245,6 +247,9 @@ def path_geometry(
     warn_coordinates : warn about missing coordinates and values outside their ranges.
     as_opensim : lengths of paths with two or more wraps as OpenSim 4.6 reports them (see
         Notes); ``False`` for the consistent path's length.
+    poses, motions : the bodies' poses over these frames (:func:`body_transforms` of the
+        resolved ``q``, every body or at least those of the paths and their ancestors) and the
+        :func:`coordinate_motion` of each of ``coordinates``, when the caller has them already.
 
     Notes
     -----
@@ -268,11 +273,13 @@ def path_geometry(
     used = {p.body for n in muscles for p in model.muscle(n).path} | {
         model.wrap_objects[w.wrap_object].body for n in muscles for w in model.muscle(n).wraps
     }
-    poses = body_transforms(model, q_r, used)
+    if poses is None:
+        poses = body_transforms(model, q_r, used)
     wraps_used = {w.wrap_object for n in muscles for w in model.muscle(n).wraps}
     frames = _wrap_frames(model, poses, wraps_used)
     bodies = [model.ground, *model.bodies]
-    motions = [coordinate_motion(model, q_r, poses, c, bodies) for c in coordinates]
+    if motions is None:
+        motions = [coordinate_motion(model, q_r, poses, c, bodies) for c in coordinates]
     lengths = np.empty((f, len(muscles)))
     arms = np.zeros((f, len(muscles), len(coordinates)))
     paths = [MusclePath(model, name, bodies) for name in muscles]

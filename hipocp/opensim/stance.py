@@ -377,12 +377,13 @@ def opensim_stance(
         dict(zip(names, spline(times).T, strict=True)),
         source=kinematics_path,
     )
-    geometry = path_geometry(
-        osim, q_frames, muscles, extra, source=kinematics_path, warn_coordinates=False
-    )
     frame_poses = body_transforms(osim, q_frames)
     body_list = [osim.ground, *osim.bodies]
     motions = [coordinate_motion(osim, q_frames, frame_poses, c, body_list) for c in extra]
+    geometry = path_geometry(
+        osim, q_frames, muscles, extra, source=kinematics_path, warn_coordinates=False,
+        poses=frame_poses, motions=motions,
+    )  # fmt: skip
     dynamics = None
     if inertia:
 
