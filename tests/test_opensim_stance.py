@@ -368,3 +368,51 @@ def test_rajagopal_model_with_the_tutorial_trial(shared_data, tmp_path, caplog):
     bw_m = muscles.body_mass_kg * 9.81 * 1.0
     assert np.abs(res.reserve_nm).max() < 0.01 * bw_m
     assert 2.0 < res.summary()["peak_hcf_bw"] < 5.0
+
+
+@pytest.mark.parametrize("side", ["r", "l"])
+def test_loads_of_every_frame_are_those_of_the_frames_own_pose(shared_data, side):
+    """The per-frame loads, computed over all frames at once, against each frame's pose from
+    the frame-by-frame kinematics (``body_poses``) at the kinematics resampled to the instant
+    (unfiltered, so the spline is the only step between the file and the pose)."""
+    from hipocp.opensim.files import read_storage
+    from hipocp.opensim.geometry import resolve_coordinates
+    from hipocp.opensim.kinematics import body_poses, coordinates_from_storage, read_osim
+    from hipocp.opensim.resample import NotAKnotSpline
+    from hipocp.vocab import GRAVITY_M_S2
+
+    model, kin, d = _paths(shared_data)
+    _, stance, _ = opensim_stance(
+        model, kin, d / "foot_floor_loads.xml", side=side, n_instants=7, inertia=True,
+        kinematics_cutoff_hz=None, allow_implausible=side == "l",
+    )  # fmt: skip
+    osim = read_osim(model)
+    q = coordinates_from_storage(osim, read_storage(kin))
+    table = read_storage(kin)
+    spline = NotAKnotSpline(table.time_s, np.column_stack(list(q.values())))
+    at = dict(zip(q, spline(stance.time_s).T, strict=True))
+    at = resolve_coordinates(osim, at, warn=False)
+    mirror = np.diag([1.0, 1.0, -1.0]) if side == "l" else np.eye(3)
+    femur = osim.joint(f"hip_{side}").child.body
+    leg = osim.descendants(femur)
+    hip = osim.joint(f"hip_{side}")
+    for k, loads in enumerate(stance.loads):
+        poses = body_poses(osim, {c: float(v[k]) for c, v in at.items()})
+        r_b, o_b = poses[hip.parent.body]
+        to_pelvis = mirror @ (r_b @ hip.parent.rotation).T
+        centre = r_b @ hip.parent.translation + o_b
+        mass = sum(osim.bodies[b].mass for b in leg)
+        com = (
+            sum(
+                osim.bodies[b].mass * (poses[b][0] @ osim.bodies[b].mass_center + poses[b][1])
+                for b in leg
+            )
+            / mass
+        )
+        np.testing.assert_allclose(loads.leg_com_m, to_pelvis @ (com - centre), atol=1e-12)
+        np.testing.assert_allclose(
+            loads.femur_rotation, to_pelvis @ poses[femur][0] @ mirror, atol=1e-12
+        )
+        weight = to_pelvis @ np.array([0.0, -GRAVITY_M_S2 * mass, 0.0])
+        np.testing.assert_allclose(loads.leg_weight_n, weight, rtol=1e-12, atol=1e-12)
+        assert loads.inertial_force_n is not None and np.all(np.isfinite(loads.inertial_force_n))
