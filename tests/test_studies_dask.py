@@ -217,6 +217,28 @@ def test_local_workers_run_without_the_profiler_unless_asked(client):
         assert set(profiled.run(enabled).values()) == {True}
 
 
+def test_local_cluster_monitors_at_the_stated_interval(client):
+    import dask
+
+    keys = (
+        "distributed.admin.tick.interval",
+        "distributed.admin.system-monitor.interval",
+        "distributed.worker.memory.monitor-interval",
+    )
+
+    def intervals():
+        return tuple(dask.config.get(k) for k in keys)
+
+    assert set(client.run(intervals).values()) == {("1000ms",) * 3}
+    with dask_client(ClusterOptions(workers=1, monitor_interval_s=0.25)) as fast:
+        assert set(fast.run(intervals).values()) == {("250ms",) * 3}
+        scheduler = fast.cluster.scheduler
+        ticks = [pc.callback_time for name, pc in scheduler.periodic_callbacks.items()]
+        assert 250 in ticks  # the scheduler (in this process) ticks at that interval too
+    with pytest.raises(ValueError, match="monitor_interval_s must be positive, got 0"):
+        ClusterOptions(monitor_interval_s=0)
+
+
 def test_unreachable_scheduler_is_named_quickly(tmp_path):
     t0 = time.perf_counter()
     with pytest.raises(SchedulerUnreachable, match=r"'tcp://127.0.0.1:1' within 1 s"):

@@ -28,6 +28,11 @@ class ClusterOptions:
         Profile page). Off by default: it samples every worker's stacks every 10 ms, about a
         tenth of the cluster's CPU in a Monte Carlo study (15 CPU ms per sample of 14
         instants). A running ``scheduler``'s workers keep their own configuration.
+    monitor_interval_s : interval of the local cluster's event-loop health tick, system
+        monitor and worker memory monitor (Dask's defaults: 20 ms, 0.5 s and 0.1 s). At the
+        defaults an idle local cluster of two workers took 0.075 CPU s per second, a second
+        of CPU over a 200-sample Monte Carlo study; at 1 s, 0.018. Memory limits are then
+        checked once a second.
     """
 
     workers: int = 2
@@ -35,6 +40,7 @@ class ClusterOptions:
     scheduler: str | None = None
     timeout_s: float = 10.0
     profile: bool = False
+    monitor_interval_s: float = 1.0
 
     def __post_init__(self):
         if self.scheduler is None and self.workers < 1:
@@ -43,6 +49,8 @@ class ClusterOptions:
             raise ValueError(f"threads must be at least 1, got {self.threads}")
         if not self.timeout_s > 0:
             raise ValueError(f"timeout_s must be positive, got {self.timeout_s}")
+        if not self.monitor_interval_s > 0:
+            raise ValueError(f"monitor_interval_s must be positive, got {self.monitor_interval_s}")
 
 
 class SchedulerUnreachable(ConnectionError):
@@ -76,16 +84,24 @@ def dask_client(options: ClusterOptions | None = None):
         return
     import dask
 
-    # handed to every nanny, which starts (and restarts) its worker with it; a nanny lays
-    # this over its configuration one top-level key at a time, so the whole of "distributed"
-    profile = {"worker": {"profile": {"enabled": options.profile}}}
-    cluster = LocalCluster(
-        n_workers=options.workers,
-        threads_per_worker=options.threads,
-        processes=True,
-        dashboard_address=":0",  # any free port: several clusters may run on one machine
-        config={"distributed": dask.config.merge(dask.config.get("distributed"), profile)},
-    )
+    every = f"{1e3 * options.monitor_interval_s:g}ms"
+    quiet = {
+        "distributed.worker.profile.enabled": options.profile,
+        "distributed.worker.memory.monitor-interval": every,
+        "distributed.admin.tick.interval": every,
+        "distributed.admin.system-monitor.interval": every,
+    }
+    with dask.config.set(quiet):  # the scheduler and nannies (in this process) read it here
+        # handed to every nanny, which starts (and restarts) its worker with it; a nanny
+        # lays this over its configuration one top-level key at a time, so the whole of
+        # "distributed"
+        cluster = LocalCluster(
+            n_workers=options.workers,
+            threads_per_worker=options.threads,
+            processes=True,
+            dashboard_address=":0",  # any free port: several clusters may run on one machine
+            config={"distributed": dask.config.get("distributed")},
+        )
     try:
         client = Client(cluster)
         try:
