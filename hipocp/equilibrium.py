@@ -309,3 +309,52 @@ def hip_muscle_moments(
     moment = cross3(s - c[:, None], e * np.asarray(forces_n)[hip])
     out[:, hip] = hip_axes(loads.femur_rotation) @ moment
     return out
+
+
+def _stack(loads_seq, name: str, shape=(3,)) -> np.ndarray:
+    """One field of every instant's loads, stacked (zeros where it is ``None``)."""
+    return np.stack(
+        [np.zeros(shape) if getattr(ld, name) is None else getattr(ld, name) for ld in loads_seq]
+    )
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products along axis 1 of (K, 3, ...) arrays (:func:`cross3` per instant)."""
+    return np.swapaxes(cross3(np.swapaxes(a, 0, 1), np.swapaxes(b, 0, 1)), 0, 1)
+
+
+def net_joint_moments_over(loads_seq, *, centre_m=None) -> np.ndarray:
+    """:func:`net_joint_moments` of every instant at once, (K, 3 + extra coordinates)."""
+    from hipocp.model import hip_axes_over
+
+    c = np.zeros(3) if centre_m is None else np.asarray(centre_m, dtype=float)
+    f_in = _stack(loads_seq, "inertial_force_n")
+    external = (
+        _cross_rows(_stack(loads_seq, "cop_m") - c, _stack(loads_seq, "grf_n"))
+        + _stack(loads_seq, "free_moment_nm")
+        + _cross_rows(_stack(loads_seq, "leg_com_m") - c, _stack(loads_seq, "leg_weight_n") + f_in)
+        + _stack(loads_seq, "inertial_couple_nm")
+    )
+    axes = hip_axes_over(np.stack([ld.femur_rotation for ld in loads_seq]))
+    hip = -(axes @ external[..., None])[..., 0]
+    extra = [np.zeros(0) if ld.extra_loads_nm is None else ld.extra_loads_nm for ld in loads_seq]
+    return np.concatenate([hip, -np.stack(extra)], axis=1)
+
+
+def hip_muscle_moments_over(
+    loads_seq, forces_n: np.ndarray, crosses_hip: np.ndarray, *, centre_m=None
+) -> np.ndarray:
+    """:func:`hip_muscle_moments` of every instant at once, (K, 3, M), at the forces
+    ``forces_n`` (K, M)."""
+    from hipocp.model import hip_axes_over
+
+    c = np.zeros(3) if centre_m is None else np.asarray(centre_m, dtype=float)
+    hip = np.asarray(crosses_hip, dtype=bool)
+    p = np.stack([ld.pelvis_points_m[:, hip] for ld in loads_seq])
+    s = np.stack([ld.leg_points_m[:, hip] for ld in loads_seq])
+    d = p - s
+    e = d / np.sqrt(np.add.reduce(d * d, axis=1))[:, None, :]
+    moment = _cross_rows(s - c[:, None], e * np.asarray(forces_n)[:, None, hip])
+    out = np.zeros((len(loads_seq), 3, len(hip)))
+    out[:, :, hip] = hip_axes_over(np.stack([ld.femur_rotation for ld in loads_seq])) @ moment
+    return out

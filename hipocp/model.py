@@ -442,6 +442,16 @@ def hip_axes(r_femur: np.ndarray) -> np.ndarray:
     return axes
 
 
+def hip_axes_over(r_femur: np.ndarray) -> np.ndarray:
+    """:func:`hip_axes` of a stack of femur rotations (K, 3, 3): (K, 3, 3)."""
+    a = np.arctan2(-r_femur[:, 0, 1], r_femur[:, 1, 1])
+    axes = np.zeros(r_femur.shape)
+    axes[:, 0, 2] = 1.0
+    axes[:, 1, 0], axes[:, 1, 1] = np.cos(a), np.sin(a)
+    axes[:, 2] = r_femur[:, :, 1]
+    return axes
+
+
 def _intermediate_x(r_zxy: np.ndarray) -> np.ndarray:
     """The X axis after the first (Z) rotation of a Z-X-Y sequence, from the full matrix."""
     # For R = Rz(a) Rx(b) Ry(c): R[0,1] = -sin(a) cos(b), R[1,1] = cos(a) cos(b).

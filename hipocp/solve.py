@@ -11,7 +11,11 @@ import numpy as np
 from tqdm import tqdm
 
 from hipocp.contact.foundation import contact_report
-from hipocp.equilibrium import equilibrium_residuals, hip_muscle_moments, net_joint_moments
+from hipocp.equilibrium import (
+    equilibrium_residuals,
+    hip_muscle_moments_over,
+    net_joint_moments_over,
+)
 from hipocp.errors import check_interrupt, interruptible
 from hipocp.muscles.ligaments import ligament_forces
 from hipocp.newton import active_set_newton
@@ -120,12 +124,10 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
     contact_res = np.full(n, np.nan) if problem.mode == "uncoupled" else None
     groups = list(dict.fromkeys(muscles.muscle_groups))
     member = np.array([[g == h for g in groups] for h in muscles.muscle_groups], dtype=float)
-    net_moments = np.full((n, 3 + n_extra), np.nan)
     n_lig = 0 if muscles.ligaments is None else len(muscles.ligaments)
     lig_forces = np.full((n, n_lig), np.nan)
     hcf_after_contact = np.full((n, 3), np.nan)
     lig_resultant = np.zeros((n, 3))
-    group_moments = np.full((n, len(groups), 3), np.nan)
     records = []
     previous = None  # (x, lam_x, lam_g) of the last solved instant
     previous_u = None  # translation of the last successful contact-only solve
@@ -193,10 +195,6 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
                 translation_m=u,
             )[0]
             lig_resultant[k] = _ligament_resultant(muscles.ligaments, loads, u)
-        net_moments[k] = net_joint_moments(loads, centre_m=c0)
-        group_moments[k] = (
-            hip_muscle_moments(loads, f_k, muscles.crosses_hip, centre_m=c0) @ member
-        ).T
         if n_extra:
             extra_res[k] = loads.extra_arms_m @ f_k + loads.extra_loads_nm + reserve_all[3:]
             mr = np.concatenate([mr, extra_res[k]])
@@ -302,6 +300,12 @@ def _solve(problem, *, nlp, progress, force_bounds, starts) -> Results:
     if problem.mode == "uncoupled" and muscles.ligaments is not None:
         hcf = hcf_after_contact  # the cartilage's share of the joint load
     hcf_femur = np.einsum("kji,kj->ki", femur_rot, hcf)  # R^T f, per instant
+    # every instant at once: the net joint moments (of the loads alone) and each group's
+    # moments at its solved forces
+    every = [loads_at(k) for k in range(n)]
+    net_moments = net_joint_moments_over(every, centre_m=c0)
+    element_moments = hip_muscle_moments_over(every, forces, muscles.crosses_hip, centre_m=c0)
+    group_moments = np.swapaxes(element_moments @ member, 1, 2)
     contact = {}
     if cart is not None:
         contact = _contact_summary(cart, pressures)

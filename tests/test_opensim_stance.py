@@ -416,3 +416,27 @@ def test_loads_of_every_frame_are_those_of_the_frames_own_pose(shared_data, side
         weight = to_pelvis @ np.array([0.0, -GRAVITY_M_S2 * mass, 0.0])
         np.testing.assert_allclose(loads.leg_weight_n, weight, rtol=1e-12, atol=1e-12)
         assert loads.inertial_force_n is not None and np.all(np.isfinite(loads.inertial_force_n))
+
+
+def test_moments_of_every_instant_at_once_are_the_per_instant_ones(tutorial):
+    from hipocp.equilibrium import (
+        hip_muscle_moments,
+        hip_muscle_moments_over,
+        net_joint_moments,
+        net_joint_moments_over,
+    )
+
+    problem, _ = tutorial
+    loads = problem.stance_loads().loads
+    muscles = problem.model.muscle_set
+    forces = np.random.default_rng(7).uniform(0, 500, (len(loads), len(muscles.muscle_names)))
+    centre = np.array([0.001, -0.002, 0.003])
+    net = net_joint_moments_over(loads, centre_m=centre)
+    each = hip_muscle_moments_over(loads, forces, muscles.crosses_hip, centre_m=centre)
+    assert net.shape == (len(loads), 3 + len(muscles.extra_coordinates))
+    for k, ld in enumerate(loads):
+        np.testing.assert_allclose(net[k], net_joint_moments(ld, centre_m=centre), rtol=1e-13)
+        expected = hip_muscle_moments(ld, forces[k], muscles.crosses_hip, centre_m=centre)
+        np.testing.assert_allclose(each[k], expected, rtol=1e-13, atol=1e-12)
+    assert np.abs(each[:, :, ~muscles.crosses_hip]).max() == 0.0
+    assert np.abs(each).max() > 1.0
