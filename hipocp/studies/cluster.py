@@ -8,6 +8,7 @@ only makes that client (from the options that :func:`hipocp.cli.add_cluster` add
 from __future__ import annotations
 
 import argparse
+import copy
 from contextlib import contextmanager
 from dataclasses import dataclass
 
@@ -94,13 +95,13 @@ def dask_client(options: ClusterOptions | None = None):
     with dask.config.set(quiet):  # the scheduler and nannies (in this process) read it here
         # handed to every nanny, which starts (and restarts) its worker with it; a nanny
         # lays this over its configuration one top-level key at a time, so the whole of
-        # "distributed"
+        # "distributed", copied (leaving the context restores the live one in place)
         cluster = LocalCluster(
             n_workers=options.workers,
             threads_per_worker=options.threads,
             processes=True,
             dashboard_address=":0",  # any free port: several clusters may run on one machine
-            config={"distributed": dask.config.get("distributed")},
+            config={"distributed": copy.deepcopy(dask.config.get("distributed"))},
         )
     try:
         client = Client(cluster)
