@@ -11,9 +11,10 @@ import pytest
 
 from hipocp.contact.foundation import contact_state
 from hipocp.contact.inverse import contact_only_solver
-from hipocp.nlp import SolverOptions, _ipopt_options, translation_bounds_mm
+from hipocp.nlp import SolverOptions, translation_bounds_mm
 from hipocp.problem import default_problem
 from hipocp.solve import solve
+from hipocp.solvers import ipopt_options
 
 
 def ipopt_contact_only(cart, bw):
@@ -25,7 +26,7 @@ def ipopt_contact_only(cart, bw):
         "ref",
         "ipopt",
         {"x": u_mm, "p": target, "f": 0, "g": f_c / bw - target},
-        _ipopt_options(SolverOptions(), warm=False),
+        ipopt_options(SolverOptions(), warm=False),
     )
 
     def run(target_n, start_m, bound_mm):

@@ -124,13 +124,14 @@ def test_buffered_calls_give_casadis_own_results_bit_for_bit(shared_data):
     """The QP solver, the Hessian check and the term values called through their buffers
     (:class:`hipocp.nlp.NumpyFunction`) give what CasADi's own calls give, instant after
     instant (the hot-started QP too), statistics included."""
-    from hipocp.nlp import NumpyFunction, _quiet_stdout
+    from hipocp.buffers import NumpyFunction
     from hipocp.opensim.problem import tutorial_problem
+    from hipocp.solvers import quiet_stdout
 
     problem, _ = tutorial_problem(shared_data, n_instants=12)
     nlp = build_nlp(problem)
     opts = {"printLevel": "none", "sparse": True, "error_on_fail": False, "print_time": False}
-    with _quiet_stdout():
+    with quiet_stdout():
         own = ca.qpsol("own", "qpoases", nlp.solvers._nlp, opts)
     nlp.solvers.restart_qp()
     terms = NumpyFunction(nlp.term_values)
@@ -140,7 +141,7 @@ def test_buffered_calls_give_casadis_own_results_bit_for_bit(shared_data):
         lbx, ubx = nlp.bounds(f_max_n=loads.f_max_n, f_min_n=loads.f_min_n)
         data = {"p": p, "lbx": lbx, "ubx": ubx, "lbg": nlp.lbg, "ubg": nlp.ubg}
         sol, stats = nlp.solve_qp(**data)
-        with _quiet_stdout():
+        with quiet_stdout():
             ref = own(**data)
         assert stats["iter_count"] == own.stats()["iter_count"]
         iterations += stats["iter_count"]
@@ -157,7 +158,7 @@ def test_buffered_calls_give_casadis_own_results_bit_for_bit(shared_data):
 
 
 def test_a_buffered_function_refuses_sparse_outputs():
-    from hipocp.nlp import NumpyFunction
+    from hipocp.buffers import NumpyFunction
 
     x = ca.MX.sym("x", 2)
     with pytest.raises(ValueError, match="output 'y' is not dense"):
