@@ -7,7 +7,10 @@ Given the joint reaction :math:`F^*` of a rigid solve, find the translation :mat
 three equations in three unknowns. :math:`F_c` is the face sum of
 :func:`~hipocp.contact.foundation.contact_state` (with the NLP's smooth positive part), and so is
 its Jacobian, :math:`J = \partial F_c / \partial u = \sum_i A_i \, \partial (p_i n_i) / \partial u`,
-built once as a CasADi Function of the translation, thickness and aggregate modulus. The system
+built once as a function of the translation, thickness and aggregate modulus: for the linear
+law on a spherical head the hand-written face sum of :mod:`hipocp.contact.facesum` (one pass
+over the faces for both, the force :math:`(K/h)\,G(u)` scaling with the modulus over the mean
+thickness), otherwise a CasADi Function of the automatic graph. The system
 is solved by Newton's method in scaled units (translation in mm, force in body weights):
 
 .. math:: J_k \, \Delta u_k = -(F_c(u_k) - F^*), \qquad u_{k+1} = \Pi(u_k + \alpha_k \Delta u_k),
@@ -21,11 +24,14 @@ evaluations instead of an interior-point run. A solve that does not converge say
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from hipocp.buffers import NumpyFunction
+from hipocp.contact import facesum
 from hipocp.contact.foundation import Cartilage, contact_state
 
 
@@ -55,7 +61,7 @@ class ContactOnlySolver:
 
     cartilage: Cartilage
     body_weight_n: float
-    force_jacobian: ca.Function
+    force_jacobian: Callable
     tol_bw: float = 1e-12
     max_iter: int = 50
 
@@ -140,6 +146,15 @@ def contact_only_solver(
     cartilage: Cartilage, body_weight_n: float, *, tol_bw: float = 1e-12, max_iter: int = 50
 ) -> ContactOnlySolver:
     """Build the contact-only solver of ``cartilage`` once (its face sum and Jacobian)."""
+    if facesum.supported(cartilage):
+        fn = _HandWritten(NumpyFunction(facesum.contact_parts(cartilage)), body_weight_n)
+        return ContactOnlySolver(
+            cartilage=cartilage,
+            body_weight_n=float(body_weight_n),
+            force_jacobian=fn,
+            tol_bw=tol_bw,
+            max_iter=max_iter,
+        )
     u_mm = ca.MX.sym("u_mm", 3)
     h, k = ca.MX.sym("thickness"), ca.MX.sym("k_aggregate")
     _, force, _ = contact_state(cartilage, u_mm * 1e-3, thickness=h, k_aggregate=k)
@@ -158,3 +173,18 @@ def contact_only_solver(
         tol_bw=tol_bw,
         max_iter=max_iter,
     )
+
+
+class _HandWritten:
+    r"""The force (BW) and Jacobian (BW/mm) at ``(u_mm, thickness_m, k_aggregate_pa)`` from the
+    hand-written face sum :math:`G(u)` of :func:`hipocp.contact.facesum.contact_parts`: the
+    linear law's force is :math:`(K/h)\,G(u)` (every local thickness scaled with the mean)."""
+
+    def __init__(self, parts: NumpyFunction, body_weight_n: float):
+        self._parts, self._bw = parts, float(body_weight_n)
+        self._lam = np.zeros(3)
+
+    def __call__(self, u_mm, thickness_m, k_aggregate_pa):
+        out = self._parts(np.asarray(u_mm, dtype=float) * 1e-3, self._lam)
+        scale = float(k_aggregate_pa) / float(thickness_m) / self._bw
+        return scale * out["g"], (scale * 1e-3) * out["jac"].reshape(3, 3, order="F")
