@@ -69,3 +69,18 @@ def disc_cartilage(mesh, *, head_radius_m, thickness_m, poisson, modulus_pa=10e6
         gap_m=gap,
         name="disc",
     )
+
+
+def incongruent(cartilage, *, seed: int):
+    """The same surface with random per-face gaps, local thicknesses and normal factors (a
+    spherical head still: no contact moment)."""
+    from dataclasses import replace
+
+    rng = np.random.default_rng(seed)
+    n = cartilage.n_faces
+    return replace(
+        cartilage,
+        gap_m=rng.uniform(-2e-4, 3e-4, n),
+        face_thickness_m=cartilage.thickness_m * rng.uniform(0.7, 1.3, n),
+        normal_factor=rng.uniform(1.0, 1.2, n),
+    )

@@ -10,6 +10,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 import pytest
+from shared_inputs import incongruent
 
 from hipocp.contact import facesum
 from hipocp.generic.cartilage import generic_cartilage
@@ -20,14 +21,7 @@ from hipocp.studies.montecarlo import _run_sample, face_capacity, sample_cartila
 
 
 def _incongruent(cartilage):
-    rng = np.random.default_rng(3)
-    n = cartilage.n_faces
-    return replace(
-        cartilage,
-        gap_m=rng.uniform(-2e-4, 3e-4, n),
-        face_thickness_m=cartilage.thickness_m * rng.uniform(0.7, 1.3, n),
-        normal_factor=rng.uniform(1.0, 1.2, n),
-    )
+    return incongruent(cartilage, seed=3)
 
 
 @pytest.mark.parametrize("kind", ["congruent", "incongruent"])

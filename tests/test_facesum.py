@@ -13,6 +13,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 import pytest
+from shared_inputs import incongruent
 
 from hipocp.contact import facesum
 from hipocp.contact.foundation import contact_state
@@ -22,16 +23,7 @@ from hipocp.solve import solve
 
 
 def _incongruent(cartilage):
-    """The same surface with per-face gaps, local thicknesses and normal factors (a spherical
-    head still: no contact moment)."""
-    rng = np.random.default_rng(7)
-    n = cartilage.n_faces
-    return replace(
-        cartilage,
-        gap_m=rng.uniform(-2e-4, 3e-4, n),
-        face_thickness_m=cartilage.thickness_m * rng.uniform(0.7, 1.3, n),
-        normal_factor=rng.uniform(1.0, 1.2, n),
-    )
+    return incongruent(cartilage, seed=7)
 
 
 @pytest.mark.parametrize("kind", ["congruent", "incongruent"])

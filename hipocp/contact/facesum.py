@@ -63,6 +63,14 @@ def supported(cartilage: Cartilage) -> bool:
     return cartilage.law == "linear" and cartilage.spherical
 
 
+def _face_rows(cartilage: Cartilage) -> list:
+    """The six constant rows of the face sum (w by component, o, kappa, c; 1 x F DM each) of a
+    cartilage with the hand-written derivatives; raises ``ValueError`` otherwise."""
+    _check(cartilage)
+    w0, offset, kappa, c = _faces(cartilage)
+    return [ca.DM(w0[a]).T for a in range(3)] + [ca.DM(v).T for v in (offset, kappa, c)]
+
+
 def _faces(cartilage: Cartilage):
     w0 = cartilage.face_x_m - cartilage.face_centres_m  # (F, 3)
     rho0 = np.linalg.norm(w0, axis=1)
@@ -86,9 +94,7 @@ def contact_force_function(cartilage: Cartilage, *, name: str = "contact_g") -> 
     ValueError
         If the cartilage has the log law or a non-spherical head (:func:`supported`).
     """
-    _check(cartilage)
-    w0, offset, kappa, c = _faces(cartilage)
-    rows = [ca.DM(w0[a]).T for a in range(3)] + [ca.DM(v).T for v in (offset, kappa, c)]
+    rows = _face_rows(cartilage)
     return _face_sum(rows, float(cartilage.smoothing_m) ** 2, name)
 
 
@@ -289,9 +295,7 @@ def contact_parts(cartilage: Cartilage, *, name: str = "contact_parts") -> ca.Fu
     ValueError
         If the cartilage has the log law or a non-spherical head (:func:`supported`).
     """
-    _check(cartilage)
-    w0, offset, kappa, c = _faces(cartilage)
-    rows = [ca.DM(w0[a]).T for a in range(3)] + [ca.DM(v).T for v in (offset, kappa, c)]
+    rows = _face_rows(cartilage)
     u, lam = ca.MX.sym("u", 3), ca.MX.sym("lam", 3)
     outputs = _parts(u, lam, rows, float(cartilage.smoothing_m) ** 2, ca.sum2)
     return ca.Function(name, [u, lam], outputs, ["u", "lam"], ["g", "jac", "hess"])

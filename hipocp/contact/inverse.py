@@ -148,24 +148,18 @@ def contact_only_solver(
     """Build the contact-only solver of ``cartilage`` once (its face sum and Jacobian)."""
     if facesum.supported(cartilage):
         fn = _HandWritten(NumpyFunction(facesum.contact_parts(cartilage)), body_weight_n)
-        return ContactOnlySolver(
-            cartilage=cartilage,
-            body_weight_n=float(body_weight_n),
-            force_jacobian=fn,
-            tol_bw=tol_bw,
-            max_iter=max_iter,
+    else:
+        u_mm = ca.MX.sym("u_mm", 3)
+        h, k = ca.MX.sym("thickness"), ca.MX.sym("k_aggregate")
+        _, force, _ = contact_state(cartilage, u_mm * 1e-3, thickness=h, k_aggregate=k)
+        force_bw = force / body_weight_n
+        fn = ca.Function(
+            "contact_force_jacobian",
+            [u_mm, h, k],
+            [force_bw, ca.jacobian(force_bw, u_mm)],
+            ["u_mm", "thickness", "k_aggregate"],
+            ["force_bw", "jacobian_bw_per_mm"],
         )
-    u_mm = ca.MX.sym("u_mm", 3)
-    h, k = ca.MX.sym("thickness"), ca.MX.sym("k_aggregate")
-    _, force, _ = contact_state(cartilage, u_mm * 1e-3, thickness=h, k_aggregate=k)
-    force_bw = force / body_weight_n
-    fn = ca.Function(
-        "contact_force_jacobian",
-        [u_mm, h, k],
-        [force_bw, ca.jacobian(force_bw, u_mm)],
-        ["u_mm", "thickness", "k_aggregate"],
-        ["force_bw", "jacobian_bw_per_mm"],
-    )
     return ContactOnlySolver(
         cartilage=cartilage,
         body_weight_n=float(body_weight_n),
