@@ -546,23 +546,19 @@ def _collect(model: FEModel, load, job: Path, numbering: dict, elapsed: float) -
         if node <= n_cup and remap[node - 1] >= 0 and len(val) >= 4:
             p_contact[remap[node - 1]] = max(val[3], 0.0) * 1e6
     fields = {"contact": p_contact}
+    closed = p_contact > 0  # CalculiX: the node is in contact (overclosure > 0)
     stress = read_frd_block(frd, "STRESS")
     faces6 = remap[numbering["cup_art_faces"]]
     if stress:
         fields["stress"] = np.maximum(normal_stress(sub, faces, used + 1, stress), 0.0)
         # no traction where CalculiX has the node open (the linear ramp from a loaded
         # corner would otherwise run past the contact edge)
-        closed_now = np.zeros(len(used), dtype=bool)
-        for node, val in contact.items():
-            if node <= n_cup and remap[node - 1] >= 0 and len(val) >= 4:
-                closed_now[remap[node - 1]] = val[3] > 0
         fields["corner_stress"] = np.where(
-            closed_now, corner_interpolated(faces6, fields["stress"]), 0.0
+            closed, corner_interpolated(faces6, fields["stress"]), 0.0
         )
     if model.pressure not in fields:
         raise RuntimeError(f"{model.name}: no {model.pressure!r} field in {frd}")
     p = fields[model.pressure]
-    closed = p_contact > 0  # CalculiX: the node is in contact (overclosure > 0)
     integ = surface_integrals(sub, faces, p, loaded=closed)
     if model.pressure == "corner_stress":
         # where the layer is in contact is told at every node (closed, compressive normal
