@@ -559,11 +559,14 @@ def _collect(model: FEModel, load, job: Path, numbering: dict, elapsed: float) -
     if model.pressure not in fields:
         raise RuntimeError(f"{model.name}: no {model.pressure!r} field in {frd}")
     p = fields[model.pressure]
-    integ = surface_integrals(sub, faces, p, loaded=closed)
+    integrals = {
+        name: surface_integrals(sub, faces, f, loaded=closed) for name, f in fields.items()
+    }
+    integ = dict(integrals[model.pressure])
     if model.pressure == "corner_stress":
         # where the layer is in contact is told at every node (closed, compressive normal
         # stress): the corner field's linear ramps would move the edge by half an element
-        integ["area"] = surface_integrals(sub, faces, fields["stress"], loaded=closed)["area"]
+        integ["area"] = integrals["stress"]["area"]
         integ["mean"] = integ["load"] / integ["area"] if integ["area"] > 0 else 0.0
     info = {
         "spring_force_n": spring.tolist(),
@@ -578,8 +581,7 @@ def _collect(model: FEModel, load, job: Path, numbering: dict, elapsed: float) -
     }
     if "stress" in fields:
         info["stress_midside_excess"] = midside_excess(faces6, fields["stress"])
-    for name, field_pa in fields.items():
-        other = surface_integrals(sub, faces, field_pa, loaded=closed)
+    for name, other in integrals.items():
         info[f"{name}_field"] = {
             "peak_pressure_mpa": other["peak"] / 1e6,
             "contact_area_mm2": other["area"] * 1e6,

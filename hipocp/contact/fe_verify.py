@@ -69,11 +69,11 @@ def thin_layer_case(
         force_n, sphere_radius_m=sphere_radius_m, thickness_m=thickness_m, aggregate_modulus_pa=k
     )
     a = closed["contact_radius_m"]
-    disc = 1.1 * a if disc_radius_m is None else disc_radius_m
+    disc, lens_radius = (1.1 * a, a) if disc_radius_m is None else (disc_radius_m,) * 2
     layer = flat_layer(radius_m=disc, thickness_m=thickness_m, size_m=size_m)
     lens = spherical_indenter(
         sphere_radius_m=sphere_radius_m,
-        base_radius_m=a if disc_radius_m is None else disc,
+        base_radius_m=lens_radius,
         height_m=thickness_m,
         z0_m=thickness_m,
         size_m=size_m,
@@ -111,7 +111,7 @@ def touching_pair_case(
     finer Fibonacci lattice of the sphere ``radius_m + overlap_m``): the two surfaces touch,
     and interpenetrate by up to ``overlap_m`` plus their chord sags, as segmented layers do.
     The rigid head is the cup's articular face offset by the gap measured at its vertices
-    (:func:`hipocp.contact.fe_compare.offset_master`, clipped at zero), loaded by
+    (:func:`hipocp.contact.fe_master.offset_master`, clipped at zero), loaded by
     ``force_n`` along -Y (the cup pushes the head down). Returns the result and the measured
     vertex gaps (``{"gap_m": ..., "femoral": SurfaceMesh}``).
     """
